@@ -1,0 +1,354 @@
+"""The Gymnasium environment ``go1study/Go1Walk-v0``: walk straight along +x.
+
+Control runs at ``1 / control_dt_s`` (50 Hz by default). Each control step sets
+12 joint position targets, ``home + action_scale_rad * clip(action, -1, 1)``,
+and advances the physics with one ``mujoco.mj_step(model, data, nstep)`` call,
+with no Python loop over substeps.
+
+The observation is proprioception plus the command (52 numbers, see
+:data:`OBS_LAYOUT`). The reward is a weighted sum of the terms in
+:class:`RewardConfig`, clipped at zero so that staying alive is always worth
+something; an episode terminates on the paper's failure (a robot geom other
+than a foot touching the ground), when the trunk tips past 70°, or when the
+simulation diverges.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from go1study import model as go1
+from go1study._validate import check_positive, check_real
+
+#: Observation blocks in order, with their sizes.
+OBS_LAYOUT = (
+    ("trunk_linvel_local", 3),  # m/s, trunk frame
+    ("trunk_angvel_local", 3),  # rad/s, trunk frame
+    ("projected_gravity", 3),  # unit vector, trunk frame
+    ("heading", 2),  # sin(yaw), cos(yaw)
+    ("joint_pos_offset", 12),  # rad, from home
+    ("joint_vel", 12),  # rad/s, scaled by 0.1
+    ("last_action", 12),
+    ("command", 3),  # vx, vy (m/s), yaw rate (rad/s)
+    ("gait_clock", 2),  # sin, cos of the trot phase
+)
+OBS_DIM = sum(n for _, n in OBS_LAYOUT)
+#: Trot: diagonal pairs (FL, RR) and (FR, RL) half a cycle apart, in leg order FL, FR, RL, RR.
+TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the reward terms (0 disables a term). The total is clipped at >= 0."""
+
+    tracking_lin_vel: float = 1.5
+    """exp(-|v_xy - v_cmd|^2 / tracking_sigma): world-frame CoM velocity against the command."""
+    tracking_sigma: float = 0.1
+    """Width (m²/s²) of the velocity tracking kernel."""
+    tracking_yaw_rate: float = 0.5
+    """exp(-(w_z - w_cmd)^2 / 0.25)."""
+    heading: float = -1.0
+    """yaw^2: keeps the walk pointed along +x."""
+    lin_vel_z: float = -1.0
+    """v_z^2 of the trunk."""
+    ang_vel_xy: float = -0.05
+    """Roll and pitch rates squared."""
+    orientation: float = -5.0
+    """Squared horizontal part of gravity in the trunk frame (0 when level)."""
+    height: float = -30.0
+    """(trunk height above mean foot height - home value)^2, in m²."""
+    torques: float = -2e-4
+    """Sum of squared actuator torques (N²·m²)."""
+    action_rate: float = -0.01
+    """Sum of squared changes of the action between control steps."""
+    pose: float = -0.1
+    """Sum of squared joint offsets from home (rad²)."""
+    gait: float = 0.5
+    """exp(-sum_feet (h - h_ref)^2 / 0.0025): foot heights against a trot schedule."""
+    gait_cadence_hz: float = 2.0
+    """Trot frequency of the schedule and of the observation's clock (Hz)."""
+    swing_height_m: float = 0.06
+    """Peak foot clearance of the schedule (m)."""
+    termination: float = -2.0
+    """Added once when an episode terminates on failure (not clipped)."""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            check_real(f"RewardConfig.{f.name}", getattr(self, f.name))
+        check_positive("RewardConfig.tracking_sigma", self.tracking_sigma)
+        check_positive("RewardConfig.gait_cadence_hz", self.gait_cadence_hz)
+        check_real("RewardConfig.swing_height_m", self.swing_height_m, min_value=0.0, max_value=0.2)
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    """Random pushes during training (robustness); off by default."""
+
+    enabled: bool = False
+    """Apply random horizontal pushes to the trunk."""
+    max_force_n: float = 150.0
+    """Largest push magnitude (N); each push draws uniformly from [0, max]."""
+    duration_s: float = 0.2
+    """Length of each push (s)."""
+    interval_s: tuple[float, float] = (2.0, 5.0)
+    """Time between pushes, drawn uniformly from this range (s)."""
+
+    def __post_init__(self):
+        check_real("PushConfig.max_force_n", self.max_force_n, min_value=0.0)
+        check_positive("PushConfig.duration_s", self.duration_s)
+        lo, hi = self.interval_s
+        check_positive("PushConfig.interval_s[0]", lo)
+        check_real("PushConfig.interval_s[1]", hi, min_value=lo)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines ``Go1Walk-v0``. Build variants with ``dataclasses.replace``."""
+
+    scene: go1.SceneConfig = field(default_factory=go1.SceneConfig)
+    """The ground (see :func:`go1study.model.scene`)."""
+    model: go1.ModelConfig = field(default_factory=go1.ModelConfig)
+    """Physics step, servo gains and torque limits."""
+    control_dt_s: float = 0.02
+    """Control period (s): 50 Hz; must be a multiple of the physics step."""
+    command_vx_mps: float = 0.5
+    """Commanded forward velocity along world +x (m/s)."""
+    action_scale_rad: float = 0.3
+    """Joint target offset per unit action (rad)."""
+    episode_s: float = 20.0
+    """Episode length before truncation (s)."""
+    init_joint_noise_rad: float = 0.05
+    """Uniform noise on the initial joint angles (rad)."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    push: PushConfig = field(default_factory=PushConfig)
+
+    def __post_init__(self):
+        if not isinstance(self.scene, go1.SceneConfig):
+            raise TypeError(f"EnvConfig.scene must be a SceneConfig (see go1study.model.scene), got {self.scene!r}")
+        if not isinstance(self.model, go1.ModelConfig):
+            raise TypeError(f"EnvConfig.model must be a ModelConfig, got {self.model!r}")
+        check_positive("EnvConfig.control_dt_s", self.control_dt_s)
+        ratio = self.control_dt_s / self.model.timestep_s
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(
+                f"EnvConfig.control_dt_s must be a positive multiple of the physics step "
+                f"{self.model.timestep_s} s, got {self.control_dt_s}"
+            )
+        check_real("EnvConfig.command_vx_mps", self.command_vx_mps, min_value=-2.0, max_value=2.0)
+        check_positive("EnvConfig.action_scale_rad", self.action_scale_rad)
+        check_positive("EnvConfig.episode_s", self.episode_s)
+        check_real("EnvConfig.init_joint_noise_rad", self.init_joint_noise_rad, min_value=0.0, max_value=0.5)
+
+    @property
+    def n_substeps(self) -> int:
+        return int(round(self.control_dt_s / self.model.timestep_s))
+
+
+def default_config() -> EnvConfig:
+    """The env's default configuration (flat ground, 0.5 m/s, 50 Hz)."""
+    return EnvConfig()
+
+
+def yaw_of(data: mujoco.MjData, trunk: int) -> float:
+    """Yaw angle (rad) of the trunk body."""
+    xmat = data.xmat[trunk]
+    return float(np.arctan2(xmat[3], xmat[0]))
+
+
+def observe(layout: go1.Layout, data: mujoco.MjData, *, last_action: np.ndarray, command: np.ndarray,
+            phase: float) -> np.ndarray:
+    """The policy observation (float32, shape ``(OBS_DIM,)``) for the current state.
+
+    Shared by the env and by the PPO controller in the runner, so that the
+    policy sees exactly the same numbers in both.
+    """
+    trunk = layout.trunk_body
+    xmat = data.xmat[trunk].reshape(3, 3)
+    yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
+    angle = 2 * np.pi * phase
+    parts = (
+        data.sensordata[layout.sensor("trunk_vel_local")],
+        data.sensordata[layout.sensor("imu_gyro")],
+        -xmat[2, :],  # gravity (0, 0, -1) expressed in the trunk frame
+        (np.sin(yaw), np.cos(yaw)),
+        data.qpos[layout.joint_qpos] - go1.HOME_JOINTS,
+        0.1 * data.qvel[layout.joint_dof],
+        last_action,
+        command,
+        (np.sin(angle), np.cos(angle)),
+    )
+    return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts]).astype(np.float32)
+
+
+def trot_reference_heights(phase: float, swing_height_m: float) -> np.ndarray:
+    """Reference foot clearance (m) of the four feet at gait ``phase`` (cycles)."""
+    s = np.sin(2 * np.pi * (phase + TROT_OFFSETS))
+    return swing_height_m * np.maximum(s, 0.0)
+
+
+class Go1WalkEnv(gym.Env):
+    """Walk the Go1 straight along +x at a commanded velocity.
+
+    Args:
+        config: an :class:`EnvConfig`; defaults to :func:`default_config`.
+        render_mode: ``"rgb_array"`` for offscreen frames, or None.
+        **overrides: fields of :class:`EnvConfig` to replace (``gym.make`` passes them).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **overrides):
+        config = default_config() if config is None else config
+        if not isinstance(config, EnvConfig):
+            raise TypeError(f"config must be an EnvConfig, got {config!r}")
+        if overrides:
+            config = dataclasses.replace(config, **overrides)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.config = config
+        self.render_mode = render_mode
+        self.model = go1.make_model(config.scene, config.model)
+        self.data = mujoco.MjData(self.model)
+        self.layout = go1.Layout(self.model)
+        self._nstep = config.n_substeps
+        self._home_height = None
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(12,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
+        self._command = np.array([config.command_vx_mps, 0.0, 0.0])
+        self._last_action = np.zeros(12)
+        self._max_steps = int(round(config.episode_s / config.control_dt_s))
+        self._renderer = None
+        self._steps = 0
+        self._next_push_t = np.inf
+        self._push_end_t = -np.inf
+
+    # ------------------------------------------------------------------
+    @property
+    def phase(self) -> float:
+        return (self.data.time * self.config.reward.gait_cadence_hz) % 1.0
+
+    def _obs(self) -> np.ndarray:
+        return observe(self.layout, self.data, last_action=self._last_action, command=self._command,
+                       phase=self.phase)
+
+    def _schedule_push(self):
+        lo, hi = self.config.push.interval_s
+        self._next_push_t = self.data.time + self.np_random.uniform(lo, hi)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        m, d = self.model, self.data
+        go1.reset_to_home(m, d)
+        noise = self.config.init_joint_noise_rad
+        if noise > 0:
+            d.qpos[self.layout.joint_qpos] += self.np_random.uniform(-noise, noise, 12)
+        d.ctrl[:] = go1.HOME_JOINTS
+        mujoco.mj_forward(m, d)
+        if self._home_height is None:
+            self._home_height = self._trunk_height_above_feet()
+        self._last_action = np.zeros(12)
+        self._steps = 0
+        d.xfrc_applied[:] = 0.0
+        self._push_end_t = -np.inf
+        if self.config.push.enabled:
+            self._schedule_push()
+        else:
+            self._next_push_t = np.inf
+        return self._obs(), {}
+
+    def _trunk_height_above_feet(self) -> float:
+        d, lay = self.data, self.layout
+        feet_z = np.mean([d.sensordata[s][2] for s in lay.foot_pos_sensors])
+        return float(d.xpos[lay.trunk_body][2] - feet_z)
+
+    def _apply_random_push(self):
+        d, cfg, t = self.data, self.config.push, self.data.time
+        trunk = self.layout.trunk_body
+        if t >= self._next_push_t:
+            angle = self.np_random.uniform(0, 2 * np.pi)
+            mag = self.np_random.uniform(0, cfg.max_force_n)
+            d.xfrc_applied[trunk, :3] = [mag * np.cos(angle), mag * np.sin(angle), 0.0]
+            self._push_end_t = t + cfg.duration_s
+            self._schedule_push()
+        elif t >= self._push_end_t:
+            d.xfrc_applied[trunk, :3] = 0.0
+
+    def step(self, action):
+        m, d, cfg = self.model, self.data, self.config
+        action = np.clip(np.asarray(action, dtype=np.float64).reshape(12), -1.0, 1.0)
+        d.ctrl[:] = go1.HOME_JOINTS + cfg.action_scale_rad * action
+        if cfg.push.enabled:
+            self._apply_random_push()
+        mujoco.mj_step(m, d, nstep=self._nstep)
+        self._steps += 1
+
+        info = {}
+        diverged = bool(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+                        or not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)))
+        if diverged:
+            info["failure_reason"] = "diverged"
+            obs = np.nan_to_num(self._obs(), nan=0.0, posinf=0.0, neginf=0.0)
+            self._last_action = action
+            return obs, float(cfg.reward.termination), True, False, info
+
+        terms = self.reward_terms(action)
+        reward = max(0.0, sum(terms.values()))
+        contact = go1.non_foot_ground_contact(self.layout, d)
+        tipped = d.xmat[self.layout.trunk_body][8] < 0.34  # trunk z-axis more than ~70° from vertical
+        terminated = contact is not None or bool(tipped)
+        if terminated:
+            reward += cfg.reward.termination
+            info["failure_reason"] = contact or "tipped over"
+        truncated = self._steps >= self._max_steps
+        self._last_action = action
+        info["reward_terms"] = terms
+        return self._obs(), float(reward), terminated, truncated, info
+
+    def reward_terms(self, action: np.ndarray) -> dict[str, float]:
+        """Each weighted reward term for the current state and ``action`` (before clipping)."""
+        w, d, lay = self.config.reward, self.data, self.layout
+        trunk = lay.trunk_body
+        com_vel = d.sensordata[lay.sensor("com_vel")]
+        gyro = d.sensordata[lay.sensor("imu_gyro")]
+        xmat = d.xmat[trunk].reshape(3, 3)
+        yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
+        err = np.sum((com_vel[:2] - self._command[:2]) ** 2)
+        feet_z = np.array([d.sensordata[s][2] for s in lay.foot_pos_sensors])
+        ground = np.array([go1.terrain_height(self.model, *d.sensordata[s][:2]) for s in lay.foot_pos_sensors]) \
+            if self.config.scene.name == "uneven" else 0.0
+        clearance = feet_z - ground - go1.FOOT_RADIUS_M
+        ref = trot_reference_heights(self.phase, w.swing_height_m)
+        height = d.xpos[trunk][2] - feet_z.mean() - self._home_height
+        return {
+            "tracking_lin_vel": w.tracking_lin_vel * np.exp(-err / w.tracking_sigma),
+            "tracking_yaw_rate": w.tracking_yaw_rate * np.exp(-((gyro[2] - self._command[2]) ** 2) / 0.25),
+            "heading": w.heading * yaw**2,
+            "lin_vel_z": w.lin_vel_z * com_vel[2] ** 2,
+            "ang_vel_xy": w.ang_vel_xy * float(gyro[0] ** 2 + gyro[1] ** 2),
+            "orientation": w.orientation * float(xmat[2, 0] ** 2 + xmat[2, 1] ** 2),
+            "height": w.height * height**2,
+            "torques": w.torques * float(np.sum(d.actuator_force**2)),
+            "action_rate": w.action_rate * float(np.sum((action - self._last_action) ** 2)),
+            "pose": w.pose * float(np.sum((d.qpos[lay.joint_qpos] - go1.HOME_JOINTS) ** 2)),
+            "gait": w.gait * float(np.exp(-np.sum((clearance - ref) ** 2) / 0.0025)),
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from go1study.render import DEFAULT_CAMERA
+
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=240, width=320)
+        self._renderer.update_scene(self.data, camera=DEFAULT_CAMERA)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

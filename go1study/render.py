@@ -1,0 +1,100 @@
+"""Offscreen video of a trajectory or a scene.
+
+Frames are captured at the video rate (``fps``), not at every physics step:
+the trajectory is replayed by setting the logged ``qpos`` at each frame time
+and running forward kinematics. Show the result with
+``mediapy.show_video(frames, fps=fps)``.
+"""
+
+from __future__ import annotations
+
+from go1study._gl import configure_headless_gl
+
+configure_headless_gl()
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from go1study._validate import check_int, check_positive  # noqa: E402
+
+DEFAULT_CAMERA = "follow"
+_QPOS_COLS = [f"qpos_{i}" for i in range(19)]
+
+
+def _check_size(width: int, height: int, model: mujoco.MjModel) -> None:
+    check_int("width", width, min_value=16, max_value=int(model.vis.global_.offwidth))
+    check_int("height", height, min_value=16, max_value=int(model.vis.global_.offheight))
+
+
+def _scene_option() -> mujoco.MjvOption:
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = False
+    return opt
+
+
+def render_trajectory(model: mujoco.MjModel, frame: pd.DataFrame, *, fps: float = 30.0, width: int = 480,
+                      height: int = 360, camera: str | int = DEFAULT_CAMERA, show_push: bool = True,
+                      speed: float = 1.0) -> list[np.ndarray]:
+    """Render a runner trajectory offscreen.
+
+    Args:
+        model: the model the trajectory was run on (``go1study.model.make_model(scenario.scene)``).
+        frame: the trajectory frame (needs ``t`` and ``qpos_0..18``).
+        fps: video frame rate; frames are sampled every ``speed / fps`` simulated seconds.
+        width, height: image size in pixels.
+        camera: camera name or id (``follow`` tracks the robot).
+        show_push: draw an arrow on the trunk while a push is applied.
+        speed: playback speed (1 = real time).
+
+    Returns:
+        A list of ``(height, width, 3)`` uint8 frames.
+    """
+    fps = check_positive("fps", fps)
+    speed = check_positive("speed", speed)
+    _check_size(width, height, model)
+    missing = [c for c in ["t", *_QPOS_COLS] if c not in frame.columns]
+    if missing:
+        raise ValueError(f"frame lacks columns {missing[:3]}...; pass a go1study.runner Trajectory.frame")
+    if len(frame) == 0:
+        raise ValueError("frame is empty: nothing to render")
+    t = frame["t"].to_numpy()
+    times = np.arange(t[0], t[-1] + 1e-9, speed / fps)
+    rows = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+    qpos = frame[_QPOS_COLS].to_numpy()
+    push = frame[["push_fx", "push_fy", "push_fz"]].to_numpy() if "push_fx" in frame else None
+    data = mujoco.MjData(model)
+    trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+    frames = []
+    opt = _scene_option()
+    with mujoco.Renderer(model, height=height, width=width) as renderer:
+        for r in rows:
+            data.qpos[:19] = qpos[r]
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera=camera, scene_option=opt)
+            if show_push and push is not None and np.linalg.norm(push[r]) > 0:
+                _add_arrow(renderer.scene, data.xipos[trunk], push[r])
+            frames.append(renderer.render().copy())
+    return frames
+
+
+def _add_arrow(scn: mujoco.MjvScene, at: np.ndarray, force: np.ndarray) -> None:
+    if scn.ngeom >= scn.maxgeom:
+        return
+    length = 0.15 + 0.35 * min(1.0, np.linalg.norm(force) / 300.0)
+    tip = at
+    tail = at - length * force / np.linalg.norm(force)
+    g = scn.geoms[scn.ngeom]
+    mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
+                        np.array([1.0, 0.2, 0.1, 1.0], dtype=np.float32))
+    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_ARROW, 0.02, tail, tip)
+    scn.ngeom += 1
+
+
+def render_state(model: mujoco.MjModel, data: mujoco.MjData, *, width: int = 480, height: int = 360,
+                 camera: str | int = DEFAULT_CAMERA) -> np.ndarray:
+    """One image of the current state of ``data``."""
+    _check_size(width, height, model)
+    with mujoco.Renderer(model, height=height, width=width) as renderer:
+        renderer.update_scene(data, camera=camera, scene_option=_scene_option())
+        return renderer.render().copy()

@@ -1,0 +1,333 @@
+"""The one closed loop that every controller and every experiment goes through.
+
+``run(controller, scenario) -> Trajectory``. The runner builds the scene,
+resets the robot to its home pose, asks the controller for joint targets every
+``controller.control_dt_s``, applies the scenario's pushes to the trunk through
+``xfrc_applied`` (world frame, at the trunk's centre of mass), logs a tidy row
+every ``scenario.log_dt_s`` and watches for the paper's failure: any robot geom
+other than the four feet touching the ground. Physics advances with
+``mj_step(model, data, nstep)`` in chunks between events (control, log, push
+start or end), so contacts are checked at least every control or log period.
+
+A failure does not stop the trial unless ``scenario.stop_on_failure`` is set:
+the paper counts a fall whether or not the robot recovers, and the recovery
+experiment needs to see what happens next. A diverging simulation (NaN, or
+MuJoCo's bad-acceleration warning) and a non-finite action end the trial as
+failed with the reason recorded; they never raise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import subprocess
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+import go1study
+from go1study import model as go1
+from go1study._validate import check_int, check_positive, check_real, check_vector
+from go1study.paths import REPO_ROOT
+
+
+@dataclass(frozen=True)
+class Push:
+    """A constant world-frame force on the trunk's centre of mass."""
+
+    force_n: tuple[float, float, float]
+    """Force vector (N), world frame."""
+    start_s: float
+    """When the push starts (s from the start of the trial)."""
+    duration_s: float = 0.2
+    """How long it lasts (s); the paper uses 0.2 s."""
+
+    def __post_init__(self):
+        force = check_vector("Push.force_n", self.force_n, 3)
+        object.__setattr__(self, "force_n", tuple(float(f) for f in force))
+        check_real("Push.start_s", self.start_s, min_value=0.0)
+        check_positive("Push.duration_s", self.duration_s)
+
+    @property
+    def end_s(self) -> float:
+        return self.start_s + self.duration_s
+
+    @property
+    def magnitude_n(self) -> float:
+        return float(np.linalg.norm(self.force_n))
+
+
+#: Unit directions of the paper's four pushes.
+PUSH_DIRECTIONS = {"+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0)}
+
+
+def push_along(direction: str, *, force_n: float, start_s: float, duration_s: float = 0.2) -> Push:
+    """A push of ``force_n`` newtons along ``"+x"``, ``"-x"``, ``"+y"`` or ``"-y"``."""
+    if direction not in PUSH_DIRECTIONS:
+        raise ValueError(f"direction must be one of {list(PUSH_DIRECTIONS)}, got {direction!r}")
+    check_real("force_n", force_n, min_value=0.0)
+    unit = np.array(PUSH_DIRECTIONS[direction])
+    return Push(force_n=tuple(unit * force_n), start_s=start_s, duration_s=duration_s)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One trial: where, how long, what command, which seed, which pushes."""
+
+    scene: go1.SceneConfig = field(default_factory=go1.SceneConfig)
+    """The ground (``go1study.model.scene("flat")`` etc.); a scene name is accepted too."""
+    duration_s: float = 20.0
+    """Simulated length of the trial (s)."""
+    command_vx_mps: float = 0.5
+    """Commanded forward velocity along world +x (m/s)."""
+    seed: int = 0
+    """Seed handed to the controller (and recorded)."""
+    pushes: tuple[Push, ...] = ()
+    """Pushes applied during the trial; each must end before ``duration_s``."""
+    log_dt_s: float = 0.02
+    """Logging period of the trajectory (s); a multiple of the physics step."""
+    model: go1.ModelConfig = field(default_factory=go1.ModelConfig)
+    """Simulation settings (physics step, servo gains, torque limits)."""
+    stop_on_failure: bool = False
+    """End the trial at the first failure instead of watching the recovery."""
+
+    def __post_init__(self):
+        if isinstance(self.scene, str):
+            object.__setattr__(self, "scene", go1.scene(self.scene))
+        if not isinstance(self.scene, go1.SceneConfig):
+            raise TypeError(f"Scenario.scene must be a SceneConfig or a scene name {list(go1.SCENES)}, "
+                            f"got {self.scene!r}")
+        if not isinstance(self.model, go1.ModelConfig):
+            raise TypeError(f"Scenario.model must be a ModelConfig, got {self.model!r}")
+        check_positive("Scenario.duration_s", self.duration_s)
+        check_real("Scenario.command_vx_mps", self.command_vx_mps, min_value=-2.0, max_value=2.0)
+        check_int("Scenario.seed", self.seed, min_value=0)
+        check_positive("Scenario.log_dt_s", self.log_dt_s)
+        _check_multiple("Scenario.log_dt_s", self.log_dt_s, self.model.timestep_s)
+        pushes = tuple(self.pushes) if isinstance(self.pushes, (list, tuple)) else self.pushes
+        if not isinstance(pushes, tuple) or not all(isinstance(p, Push) for p in pushes):
+            raise TypeError(f"Scenario.pushes must be a tuple of Push, got {self.pushes!r}")
+        object.__setattr__(self, "pushes", pushes)
+        for i, p in enumerate(pushes):
+            if p.end_s > self.duration_s + 1e-9:
+                raise ValueError(
+                    f"Scenario.pushes[{i}] ends at {p.end_s:g} s, after the trial's duration_s={self.duration_s:g} s; "
+                    f"pushes must lie inside [0, duration_s]"
+                )
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _check_multiple(field_name: str, value: float, step: float) -> int:
+    ratio = value / step
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-6:
+        raise ValueError(f"{field_name} must be a positive multiple of the physics step {step:g} s, got {value!r}")
+    return n
+
+
+@functools.cache
+def git_commit() -> str:
+    """The repository's current commit (``unknown`` outside a git checkout)."""
+    try:
+        out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _columns() -> list[str]:
+    joints = [j.removesuffix("_joint") for j in go1.JOINT_NAMES]
+    return (
+        ["t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "trunk_height"]
+        + [f"q_{j}" for j in joints] + [f"dq_{j}" for j in joints] + [f"tau_{j}" for j in joints]
+        + ["push_fx", "push_fy", "push_fz"]
+        + [f"contact_{leg}" for leg in go1.LEGS]
+        + ["nonfoot_contact", "failed"]
+        + [f"qpos_{i}" for i in range(19)]
+    )
+
+
+COLUMNS = _columns()
+
+
+@dataclass
+class Trajectory:
+    """The result of one trial: a tidy frame (one row per log tick) and its metadata.
+
+    Columns: ``t`` (s); ``x, y, z`` CoM position (m); ``vx, vy, vz`` CoM velocity
+    (m/s, world frame); ``roll, pitch, yaw`` of the trunk (rad); ``trunk_height``
+    (m above the ground under the trunk); ``q_*``, ``dq_*``, ``tau_*`` per joint
+    (rad, rad/s, N·m); ``push_f*`` the applied push (N); ``contact_<leg>`` foot
+    contacts; ``nonfoot_contact`` (a non-foot geom touches the ground now);
+    ``failed`` (the trial has failed at or before this row); ``qpos_*`` the full
+    state, for replay and video.
+    """
+
+    frame: pd.DataFrame
+    meta: dict[str, Any]
+
+    @property
+    def failed(self) -> bool:
+        return bool(self.meta["failed"])
+
+    @property
+    def failure_time_s(self) -> float | None:
+        return self.meta["failure_time_s"]
+
+    @property
+    def failure_reason(self) -> str | None:
+        return self.meta["failure_reason"]
+
+
+def _euler(xmat: np.ndarray) -> tuple[float, float, float]:
+    r = xmat.reshape(3, 3)
+    roll = np.arctan2(r[2, 1], r[2, 2])
+    pitch = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    return float(roll), float(pitch), float(yaw)
+
+
+class _Logger:
+    def __init__(self, n_rows: int):
+        self.buf = np.full((n_rows, len(COLUMNS)), np.nan)
+        self.n = 0
+
+    def log(self, model, data, layout, push_force, nonfoot: bool, failed: bool):
+        s = data.sensordata
+        com = s[layout.sensor("com_pos")]
+        vel = s[layout.sensor("com_vel")]
+        trunk = layout.trunk_body
+        tz = data.xpos[trunk]
+        row = np.concatenate([
+            [data.time], com, vel, _euler(data.xmat[trunk]),
+            [tz[2] - go1.terrain_height(model, tz[0], tz[1])],
+            data.qpos[layout.joint_qpos], data.qvel[layout.joint_dof], data.actuator_force,
+            push_force, go1.foot_contacts(layout, data).astype(float), [float(nonfoot), float(failed)],
+            data.qpos[:19],
+        ])
+        if self.n < len(self.buf):
+            self.buf[self.n] = row
+            self.n += 1
+
+    def frame(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.buf[: self.n], columns=COLUMNS)
+        for col in [f"contact_{leg}" for leg in go1.LEGS] + ["nonfoot_contact", "failed"]:
+            df[col] = df[col].astype(bool)
+        return df
+
+
+def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory:
+    """Run one closed-loop trial.
+
+    Args:
+        controller: an object following :class:`go1study.controllers.Controller`.
+        scenario: the :class:`Scenario` to run.
+        progress: show a tqdm bar over simulated time.
+
+    Returns:
+        The :class:`Trajectory`. ``meta`` holds the scenario, the controller's
+        description, the seed, the package version, the git commit, wall and
+        simulated time, the real-time factor, and the failure (if any).
+    """
+    from go1study.controllers import Controller
+
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, got {scenario!r}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller must have control_dt_s, reset() and act(); got {controller!r}")
+    dt = scenario.model.timestep_s
+    ctrl_every = _check_multiple("controller.control_dt_s", controller.control_dt_s, dt)
+    log_every = _check_multiple("Scenario.log_dt_s", scenario.log_dt_s, dt)
+    n_steps = int(round(scenario.duration_s / dt))
+
+    model = go1.make_model(scenario.scene, scenario.model)
+    data = mujoco.MjData(model)
+    layout = go1.Layout(model)
+    go1.reset_to_home(model, data)
+    data.ctrl[:] = go1.HOME_JOINTS
+
+    push_windows = [(int(round(p.start_s / dt)), int(round(p.end_s / dt)), np.array(p.force_n))
+                    for p in scenario.pushes]
+    boundaries = sorted({b for s, e, _ in push_windows for b in (s, e)})
+
+    def push_force(k: int) -> np.ndarray:
+        f = np.zeros(3)
+        for s, e, force in push_windows:
+            if s <= k < e:
+                f += force
+        return f
+
+    logger = _Logger(n_steps // log_every + 2)
+    failed, failure_time, reason = False, None, None
+    wall0 = time.perf_counter()
+    controller.reset(model=model, data=data, scenario=scenario)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=round(scenario.duration_s, 3), unit="sim s", desc=getattr(controller, "name", "run"))
+
+    k, nonfoot, stopped = 0, False, False
+    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    while k < n_steps:
+        force = push_force(k)
+        if k % ctrl_every == 0:
+            ctrl = np.asarray(controller.act(model=model, data=data), dtype=float)
+            if ctrl.shape != (model.nu,) or not np.all(np.isfinite(ctrl)):
+                failed, failure_time = True, data.time
+                reason = f"controller returned an invalid action (shape {ctrl.shape}, finite={np.isfinite(ctrl).all()})"
+                break
+            data.ctrl[:] = ctrl
+        if k % log_every == 0:
+            logger.log(model, data, layout, force, nonfoot, failed)
+        data.xfrc_applied[layout.trunk_body, :3] = force
+        nxt = min((k // ctrl_every + 1) * ctrl_every, (k // log_every + 1) * log_every, n_steps)
+        nxt = min([nxt] + [b for b in boundaries if b > k])
+        mujoco.mj_step(model, data, nstep=nxt - k)
+        if bar is not None:
+            bar.update(round((nxt - k) * dt, 6))
+        k = nxt
+        if data.warning[bad_qacc].number > 0 or not np.isfinite(data.qpos).all() or not np.isfinite(data.qvel).all():
+            # MuJoCo resets the state after a bad acceleration; the trial ends here.
+            if not failed:
+                failure_time = k * dt
+            failed, reason, stopped = True, "diverged: simulation became unstable (NaN/Inf or huge acceleration)", True
+            break
+        touching = go1.non_foot_ground_contact(layout, data)
+        nonfoot = touching is not None
+        if nonfoot and not failed:
+            failed, failure_time, reason = True, data.time, f"non-foot ground contact: {touching}"
+            if scenario.stop_on_failure:
+                logger.log(model, data, layout, force, nonfoot, failed)
+                stopped = True
+                break
+    if not stopped and k >= n_steps:
+        logger.log(model, data, layout, np.zeros(3), nonfoot, failed)
+    if bar is not None:
+        bar.close()
+    wall = time.perf_counter() - wall0
+    sim_time = k * dt
+    describe = getattr(controller, "describe", None)
+    meta = {
+        "scenario": scenario.to_dict(),
+        "controller": describe() if callable(describe) else {"controller": type(controller).__name__},
+        "seed": scenario.seed,
+        "package_version": go1study.__version__,
+        "git_commit": git_commit(),
+        "mujoco_version": mujoco.__version__,
+        "model_mass_kg": go1.total_mass(model),
+        "sim_time_s": sim_time,
+        "wall_time_s": wall,
+        "realtime_factor": sim_time / wall if wall > 0 else float("inf"),
+        "failed": failed,
+        "failure_time_s": failure_time,
+        "failure_reason": reason,
+    }
+    return Trajectory(frame=logger.frame(), meta=meta)

@@ -16,6 +16,7 @@ simulation diverges.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -154,35 +155,43 @@ def default_config() -> EnvConfig:
     return EnvConfig()
 
 
-def yaw_of(data: mujoco.MjData, trunk: int) -> float:
-    """Yaw angle (rad) of the trunk body."""
-    xmat = data.xmat[trunk]
-    return float(np.arctan2(xmat[3], xmat[0]))
-
-
-def observe(layout: go1.Layout, data: mujoco.MjData, *, last_action: np.ndarray, command: np.ndarray,
-            phase: float) -> np.ndarray:
-    """The policy observation (float32, shape ``(OBS_DIM,)``) for the current state.
+class Observer:
+    """Builds the policy observation (float32, shape ``(OBS_DIM,)``) from a simulation state.
 
     Shared by the env and by the PPO controller in the runner, so that the
-    policy sees exactly the same numbers in both.
+    policy sees exactly the same numbers in both. Indices are looked up once.
     """
-    trunk = layout.trunk_body
-    xmat = data.xmat[trunk].reshape(3, 3)
-    yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
-    angle = 2 * np.pi * phase
-    parts = (
-        data.sensordata[layout.sensor("trunk_vel_local")],
-        data.sensordata[layout.sensor("imu_gyro")],
-        -xmat[2, :],  # gravity (0, 0, -1) expressed in the trunk frame
-        (np.sin(yaw), np.cos(yaw)),
-        data.qpos[layout.joint_qpos] - go1.HOME_JOINTS,
-        0.1 * data.qvel[layout.joint_dof],
-        last_action,
-        command,
-        (np.sin(angle), np.cos(angle)),
-    )
-    return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts]).astype(np.float32)
+
+    def __init__(self, layout: go1.Layout):
+        self.trunk = layout.trunk_body
+        self.vel = layout.sensor("trunk_vel_local")
+        self.gyro = layout.sensor("imu_gyro")
+        self.qpos = layout.joint_qpos_slice
+        self.dof = layout.joint_dof_slice
+        self.buf = np.zeros(OBS_DIM, dtype=np.float32)
+
+    def __call__(self, data: mujoco.MjData, *, last_action: np.ndarray, command: np.ndarray,
+                 phase: float) -> np.ndarray:
+        b, sd = self.buf, data.sensordata
+        xmat = data.xmat[self.trunk]
+        b[0:3] = sd[self.vel]
+        b[3:6] = sd[self.gyro]
+        b[6:9] = -xmat[6:9]  # gravity (0, 0, -1) expressed in the trunk frame
+        yaw = math.atan2(xmat[3], xmat[0])
+        b[9], b[10] = math.sin(yaw), math.cos(yaw)
+        b[11:23] = data.qpos[self.qpos]
+        b[11:23] -= _HOME32
+        b[23:35] = data.qvel[self.dof]
+        b[23:35] *= 0.1
+        b[35:47] = last_action
+        b[47:50] = command
+        angle = 2 * math.pi * phase
+        b[50], b[51] = math.sin(angle), math.cos(angle)
+        return b.copy()
+
+
+_HOME32 = go1.HOME_JOINTS.astype(np.float32)
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
 
 
 def trot_reference_heights(phase: float, swing_height_m: float) -> np.ndarray:
@@ -215,7 +224,16 @@ class Go1WalkEnv(gym.Env):
         self.model = go1.make_model(config.scene, config.model)
         self.data = mujoco.MjData(self.model)
         self.layout = go1.Layout(self.model)
+        self._observer = Observer(self.layout)
+        lay = self.layout
+        self._trunk = lay.trunk_body
+        self._s_com_vel = lay.sensor("com_vel")
+        self._s_gyro = lay.sensor("imu_gyro")
+        self._s_feet = [lay.sensor(f"foot_pos_{leg}") for leg in go1.LEGS]
+        self._feet_z_idx = np.array([sl.start + 2 for sl in self._s_feet])
+        self._uneven = config.scene.name == "uneven"
         self._nstep = config.n_substeps
+        self._action_scale = config.action_scale_rad
         self._home_height = None
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(12,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
@@ -233,8 +251,7 @@ class Go1WalkEnv(gym.Env):
         return (self.data.time * self.config.reward.gait_cadence_hz) % 1.0
 
     def _obs(self) -> np.ndarray:
-        return observe(self.layout, self.data, last_action=self._last_action, command=self._command,
-                       phase=self.phase)
+        return self._observer(self.data, last_action=self._last_action, command=self._command, phase=self.phase)
 
     def _schedule_push(self):
         lo, hi = self.config.push.interval_s
@@ -262,9 +279,8 @@ class Go1WalkEnv(gym.Env):
         return self._obs(), {}
 
     def _trunk_height_above_feet(self) -> float:
-        d, lay = self.data, self.layout
-        feet_z = np.mean([d.sensordata[s][2] for s in lay.foot_pos_sensors])
-        return float(d.xpos[lay.trunk_body][2] - feet_z)
+        d = self.data
+        return float(d.xpos[self._trunk, 2] - d.sensordata[self._feet_z_idx].mean())
 
     def _apply_random_push(self):
         d, cfg, t = self.data, self.config.push, self.data.time
@@ -281,15 +297,14 @@ class Go1WalkEnv(gym.Env):
     def step(self, action):
         m, d, cfg = self.model, self.data, self.config
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(12), -1.0, 1.0)
-        d.ctrl[:] = go1.HOME_JOINTS + cfg.action_scale_rad * action
+        d.ctrl[:] = go1.HOME_JOINTS + self._action_scale * action
         if cfg.push.enabled:
             self._apply_random_push()
         mujoco.mj_step(m, d, nstep=self._nstep)
         self._steps += 1
 
         info = {}
-        diverged = bool(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-                        or not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)))
+        diverged = d.warning[_BADQACC].number > 0 or not math.isfinite(d.qpos[2] + d.qvel.sum())
         if diverged:
             info["failure_reason"] = "diverged"
             obs = np.nan_to_num(self._obs(), nan=0.0, posinf=0.0, neginf=0.0)
@@ -299,7 +314,7 @@ class Go1WalkEnv(gym.Env):
         terms = self.reward_terms(action)
         reward = max(0.0, sum(terms.values()))
         contact = go1.non_foot_ground_contact(self.layout, d)
-        tipped = d.xmat[self.layout.trunk_body][8] < 0.34  # trunk z-axis more than ~70° from vertical
+        tipped = d.xmat[self._trunk, 8] < 0.34  # trunk z-axis more than ~70° from vertical
         terminated = contact is not None or bool(tipped)
         if terminated:
             reward += cfg.reward.termination
@@ -311,31 +326,34 @@ class Go1WalkEnv(gym.Env):
 
     def reward_terms(self, action: np.ndarray) -> dict[str, float]:
         """Each weighted reward term for the current state and ``action`` (before clipping)."""
-        w, d, lay = self.config.reward, self.data, self.layout
-        trunk = lay.trunk_body
-        com_vel = d.sensordata[lay.sensor("com_vel")]
-        gyro = d.sensordata[lay.sensor("imu_gyro")]
-        xmat = d.xmat[trunk].reshape(3, 3)
-        yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
-        err = np.sum((com_vel[:2] - self._command[:2]) ** 2)
-        feet_z = np.array([d.sensordata[s][2] for s in lay.foot_pos_sensors])
-        ground = np.array([go1.terrain_height(self.model, *d.sensordata[s][:2]) for s in lay.foot_pos_sensors]) \
-            if self.config.scene.name == "uneven" else 0.0
-        clearance = feet_z - ground - go1.FOOT_RADIUS_M
+        w, d = self.config.reward, self.data
+        sd = d.sensordata
+        vx, vy, vz = sd[self._s_com_vel]
+        wx, wy, wz = sd[self._s_gyro]
+        xmat = d.xmat[self._trunk]
+        yaw = math.atan2(xmat[3], xmat[0])
+        err = (vx - self._command[0]) ** 2 + (vy - self._command[1]) ** 2
+        feet_z = sd[self._feet_z_idx]
+        if self._uneven:
+            feet_z = feet_z - [go1.terrain_height(self.model, *sd[s][:2]) for s in self._s_feet]
         ref = trot_reference_heights(self.phase, w.swing_height_m)
-        height = d.xpos[trunk][2] - feet_z.mean() - self._home_height
+        gait_err = feet_z - go1.FOOT_RADIUS_M - ref
+        height = d.xpos[self._trunk, 2] - feet_z.mean() - self._home_height
+        da = action - self._last_action
+        dq = d.qpos[self.layout.joint_qpos_slice] - go1.HOME_JOINTS
+        tau = d.actuator_force
         return {
-            "tracking_lin_vel": w.tracking_lin_vel * np.exp(-err / w.tracking_sigma),
-            "tracking_yaw_rate": w.tracking_yaw_rate * np.exp(-((gyro[2] - self._command[2]) ** 2) / 0.25),
-            "heading": w.heading * yaw**2,
-            "lin_vel_z": w.lin_vel_z * com_vel[2] ** 2,
-            "ang_vel_xy": w.ang_vel_xy * float(gyro[0] ** 2 + gyro[1] ** 2),
-            "orientation": w.orientation * float(xmat[2, 0] ** 2 + xmat[2, 1] ** 2),
-            "height": w.height * height**2,
-            "torques": w.torques * float(np.sum(d.actuator_force**2)),
-            "action_rate": w.action_rate * float(np.sum((action - self._last_action) ** 2)),
-            "pose": w.pose * float(np.sum((d.qpos[lay.joint_qpos] - go1.HOME_JOINTS) ** 2)),
-            "gait": w.gait * float(np.exp(-np.sum((clearance - ref) ** 2) / 0.0025)),
+            "tracking_lin_vel": w.tracking_lin_vel * math.exp(-err / w.tracking_sigma),
+            "tracking_yaw_rate": w.tracking_yaw_rate * math.exp(-((wz - self._command[2]) ** 2) / 0.25),
+            "heading": w.heading * yaw * yaw,
+            "lin_vel_z": w.lin_vel_z * vz * vz,
+            "ang_vel_xy": w.ang_vel_xy * (wx * wx + wy * wy),
+            "orientation": w.orientation * (xmat[6] ** 2 + xmat[7] ** 2),
+            "height": w.height * height * height,
+            "torques": w.torques * float(tau @ tau),
+            "action_rate": w.action_rate * float(da @ da),
+            "pose": w.pose * float(dq @ dq),
+            "gait": w.gait * math.exp(-float(gait_err @ gait_err) / 0.0025),
         }
 
     def render(self):

@@ -9,7 +9,8 @@ copying XML:
   35.55 N·m at the knees;
 * foot contacts get MuJoCo's default stiff impedance and ``condim=3`` (the
   shipped feet sink about 2 cm, which lets the lower calf capsules touch the
-  floor while standing and would count as a failure);
+  floor while standing and would count as a failure), and the lower calf
+  capsule now ends 4 cm above the foot centre instead of inside the foot;
 * sensors used by the costs, the observations and the logs are added;
 * a floor, lights, a follow camera and a ``home`` keyframe complete the scene.
 
@@ -303,6 +304,11 @@ def make_spec(scene_cfg: SceneConfig | str = "flat", model_cfg: ModelConfig | No
             geom.friction = [scene_cfg.foot_friction, 0.02, 0.01]
         elif model_cfg.feet_only_collisions and geom.contype:
             geom.contype, geom.conaffinity = 0, 0
+        if geom.classname.name == "calf2":
+            # The shipped lower-shank capsule reaches into the foot sphere, so a normal
+            # foot strike would count as a shank strike (a failure). End it 4 cm above
+            # the foot centre: knee and shank contacts still count, the foot is the foot.
+            geom.fromto = [0.02, 0.0, -0.13, 0.008, 0.0, -0.173]
 
     # A follow camera: tracks the CoM from the front-left, slightly above.
     cam = spec.body("trunk").add_camera()
@@ -338,6 +344,12 @@ def reset_to_home(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     mujoco.mj_resetDataKeyframe(model, data, 0)
     data.qpos[2] += terrain_height(model, 0.0, 0.0)
     mujoco.mj_forward(model, data)
+
+
+def _contiguous(idx: np.ndarray, what: str) -> slice:
+    if not np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        raise ValueError(f"{what} addresses are not contiguous: {idx}")
+    return slice(int(idx[0]), int(idx[0] + len(idx)))
 
 
 @dataclass(frozen=True)
@@ -393,14 +405,36 @@ class Layout:
         mask[self.ground_geoms] = True
         return mask
 
+    @cached_property
+    def sensors(self) -> dict[str, slice]:
+        """``sensordata`` slice of every sensor, by name."""
+        m = self.model
+        return {m.sensor(i).name: slice(int(m.sensor_adr[i]), int(m.sensor_adr[i] + m.sensor_dim[i]))
+                for i in range(m.nsensor)}
+
     def sensor(self, name: str) -> slice:
         """The slice of ``sensordata`` that holds sensor ``name``."""
-        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-        if sid < 0:
-            names = [self.model.sensor(i).name for i in range(self.model.nsensor)]
-            raise ValueError(f"sensor name {name!r} not in the model; available: {names}")
-        adr, dim = self.model.sensor_adr[sid], self.model.sensor_dim[sid]
-        return slice(int(adr), int(adr + dim))
+        try:
+            return self.sensors[name]
+        except KeyError:
+            raise ValueError(f"sensor name {name!r} not in the model; available: {list(self.sensors)}") from None
+
+    @cached_property
+    def joint_qpos_slice(self) -> slice:
+        """The 12 joint angles as one contiguous qpos slice."""
+        return _contiguous(self.joint_qpos, "joint qpos")
+
+    @cached_property
+    def joint_dof_slice(self) -> slice:
+        """The 12 joint velocities as one contiguous qvel slice."""
+        return _contiguous(self.joint_dof, "joint dof")
+
+    @cached_property
+    def failure_pairs(self) -> np.ndarray:
+        """(ngeom, ngeom) table: True where a contact between the two geoms is the paper's failure."""
+        table = np.zeros((self.model.ngeom, self.model.ngeom), dtype=bool)
+        table[np.ix_(self.ground_geoms, np.flatnonzero(self.is_non_foot_robot_geom))] = True
+        return table | table.T
 
     @cached_property
     def foot_pos_sensors(self) -> list[slice]:
@@ -422,17 +456,22 @@ def foot_contacts(layout: Layout, data: mujoco.MjData) -> np.ndarray:
 
 
 def non_foot_ground_contact(layout: Layout, data: mujoco.MjData) -> str | None:
-    """Name of a robot geom other than a foot touching the ground, or None (the paper's failure)."""
+    """Name of a robot geom other than a foot touching the ground, or None (the paper's failure).
+
+    A contact counts when the geoms touch or penetrate (``dist <= 0``), not
+    when they are merely inside the collision margin.
+    """
     n = data.ncon
     if n == 0:
         return None
     geom = data.contact.geom[:n]
-    dist = data.contact.dist[:n]
-    ground, body = layout.is_ground_geom, layout.is_non_foot_robot_geom
-    hit = ((ground[geom[:, 0]] & body[geom[:, 1]]) | (ground[geom[:, 1]] & body[geom[:, 0]])) & (dist <= 0.0)
+    hit = layout.failure_pairs[geom[:, 0], geom[:, 1]]
+    if not hit.any():
+        return None
+    hit &= data.contact.dist[:n] <= 0.0
     if not hit.any():
         return None
     g1, g2 = geom[np.flatnonzero(hit)[0]]
-    gid = g2 if ground[g1] else g1
+    gid = g2 if layout.is_ground_geom[g1] else g1
     bname = layout.model.body(layout.model.geom_bodyid[gid]).name
     return f"{bname} geom {gid}"

@@ -8,12 +8,18 @@ every ``scenario.log_dt_s`` and watches for the paper's failure: any robot geom
 other than the four feet touching the ground. Physics advances with
 ``mj_step(model, data, nstep)`` in chunks between events (control, log, push
 start or end), so contacts are checked at least every control or log period.
+Each chunk starts with ``mj_step1`` (positions, contacts, sensors of the
+current state) and ends the first substep with ``mj_step2``: what is logged,
+checked and shown to the controller is the present state, not the state one
+substep earlier that a bare ``mj_step`` leaves behind.
 
 A failure does not stop the trial unless ``scenario.stop_on_failure`` is set:
 the paper counts a fall whether or not the robot recovers, and the recovery
 experiment needs to see what happens next. A diverging simulation (NaN, or
 MuJoCo's bad-acceleration warning) and a non-finite action end the trial as
-failed with the reason recorded; they never raise.
+failed with the reason recorded; they never raise. MuJoCo resets the state
+when it warns about a bad position, velocity or acceleration, so the runner
+watches those warnings as well as NaN.
 """
 
 from __future__ import annotations
@@ -107,6 +113,8 @@ class Scenario:
         check_real("Scenario.command_vx_mps", self.command_vx_mps, min_value=-2.0, max_value=2.0)
         check_int("Scenario.seed", self.seed, min_value=0)
         check_positive("Scenario.log_dt_s", self.log_dt_s)
+        if not isinstance(self.stop_on_failure, bool):
+            raise TypeError(f"Scenario.stop_on_failure must be a bool, got {self.stop_on_failure!r}")
         _check_multiple("Scenario.log_dt_s", self.log_dt_s, self.model.timestep_s)
         pushes = tuple(self.pushes) if isinstance(self.pushes, (list, tuple)) else self.pushes
         if not isinstance(pushes, tuple) or not all(isinstance(p, Push) for p in pushes):
@@ -223,6 +231,36 @@ class _Logger:
         return df
 
 
+_DIVERGENCE_WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQPOS: "bad qpos (NaN/Inf or huge value)",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "bad qvel (NaN/Inf or huge value)",
+    mujoco.mjtWarning.mjWARN_BADQACC: "bad qacc (NaN/Inf or huge value); the simulation is unstable",
+}
+
+
+def _divergence(data: mujoco.MjData) -> str | None:
+    """Why the simulation has diverged, or None. MuJoCo resets the state when it warns, so check both."""
+    for warning, what in _DIVERGENCE_WARNINGS.items():
+        if data.warning[warning].number > 0:
+            return what
+    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+        return "NaN/Inf in qpos or qvel"
+    return None
+
+
+def _check_action(action, nu: int) -> tuple[np.ndarray | None, str | None]:
+    """The action as a float array, or None and what is wrong with it (a trial never raises on it)."""
+    try:
+        ctrl = np.asarray(action, dtype=float)
+    except (TypeError, ValueError):
+        return None, f"not an array of numbers: {action!r}"
+    if ctrl.shape != (nu,):
+        return None, f"shape {ctrl.shape}, expected ({nu},)"
+    if not np.isfinite(ctrl).all():
+        return None, f"non-finite values at indices {np.flatnonzero(~np.isfinite(ctrl)).tolist()}"
+    return ctrl, None
+
+
 def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory:
     """Run one closed-loop trial.
 
@@ -274,42 +312,47 @@ def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory
 
         bar = tqdm(total=round(scenario.duration_s, 3), unit="sim s", desc=getattr(controller, "name", "run"))
 
-    k, nonfoot, stopped = 0, False, False
-    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
-    while k < n_steps:
-        force = push_force(k)
-        if k % ctrl_every == 0:
-            ctrl = np.asarray(controller.act(model=model, data=data), dtype=float)
-            if ctrl.shape != (model.nu,) or not np.all(np.isfinite(ctrl)):
-                failed, failure_time = True, data.time
-                reason = f"controller returned an invalid action (shape {ctrl.shape}, finite={np.isfinite(ctrl).all()})"
-                break
-            data.ctrl[:] = ctrl
-        if k % log_every == 0:
-            logger.log(model, data, layout, force, nonfoot, failed)
-        data.xfrc_applied[layout.trunk_body, :3] = force
-        nxt = min((k // ctrl_every + 1) * ctrl_every, (k // log_every + 1) * log_every, n_steps)
-        nxt = min([nxt] + [b for b in boundaries if b > k])
-        mujoco.mj_step(model, data, nstep=nxt - k)
-        if bar is not None:
-            bar.update(round((nxt - k) * dt, 6))
-        k = nxt
-        if data.warning[bad_qacc].number > 0 or not np.isfinite(data.qpos).all() or not np.isfinite(data.qvel).all():
-            # MuJoCo resets the state after a bad acceleration; the trial ends here.
-            if not failed:
-                failure_time = k * dt
-            failed, reason, stopped = True, "diverged: simulation became unstable (NaN/Inf or huge acceleration)", True
-            break
+    k, nonfoot = 0, False
+    while True:
+        # mj_step leaves contacts and sensors at the state *before* its last substep; mj_step1
+        # brings them up to date for the current state, and mj_step2 then finishes the same
+        # step, so logging, failure checks and the controller see the present at no extra cost.
+        mujoco.mj_step1(model, data)
         touching = go1.non_foot_ground_contact(layout, data)
         nonfoot = touching is not None
         if nonfoot and not failed:
             failed, failure_time, reason = True, data.time, f"non-foot ground contact: {touching}"
-            if scenario.stop_on_failure:
-                logger.log(model, data, layout, force, nonfoot, failed)
-                stopped = True
+        force = push_force(k) if k < n_steps else np.zeros(3)
+        if k >= n_steps or (failed and scenario.stop_on_failure):
+            mujoco.mj_fwdActuation(model, data)
+            logger.log(model, data, layout, force, nonfoot, failed)
+            break
+        if k % ctrl_every == 0:
+            ctrl, problem = _check_action(controller.act(model=model, data=data), model.nu)
+            if problem:
+                failed, failure_time = True, data.time
+                reason = f"controller returned an invalid action: {problem}"
                 break
-    if not stopped and k >= n_steps:
-        logger.log(model, data, layout, np.zeros(3), nonfoot, failed)
+            data.ctrl[:] = ctrl
+        data.xfrc_applied[layout.trunk_body, :3] = force
+        if k % log_every == 0:
+            mujoco.mj_fwdActuation(model, data)  # torques of the new targets, as applied from now on
+            logger.log(model, data, layout, force, nonfoot, failed)
+        nxt = min((k // ctrl_every + 1) * ctrl_every, (k // log_every + 1) * log_every, n_steps)
+        nxt = min([nxt] + [b for b in boundaries if b > k])
+        mujoco.mj_step2(model, data)
+        if nxt - k > 1:
+            mujoco.mj_step(model, data, nstep=nxt - k - 1)
+        if bar is not None:
+            bar.update(round((nxt - k) * dt, 6))
+        k = nxt
+        problem = _divergence(data)
+        if problem:
+            # MuJoCo resets the state after a bad position, velocity or acceleration: the trial ends.
+            if not failed:
+                failure_time = k * dt
+            failed, reason = True, f"diverged: {problem}"
+            break
     if bar is not None:
         bar.close()
     wall = time.perf_counter() - wall0

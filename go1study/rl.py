@@ -1,0 +1,345 @@
+"""PPO (stable-baselines3) for ``go1study/Go1Walk-v0``: presets, training, loading, and the runner adapter.
+
+Two presets:
+
+* :func:`paper` — the paper's stated hyperparameters (MlpPolicy, learning rate
+  5.9e-4, n_steps 128, clip range 0.2, 1e6 timesteps); every other field is
+  stable-baselines3's default, listed explicitly below.
+* :func:`tuned` — what trains a walking, push-robust policy here in minutes on
+  two cores: 16 envs in one process (``DummyVecEnv``), a trot-clock reward,
+  random pushes during training, observation and reward normalization.
+
+A trained policy is a folder: ``model.zip`` (SB3), ``vecnormalize.pkl`` (the
+observation statistics), ``config.json``, ``meta.json`` (seed, timesteps,
+wall time, versions) and ``learning_curve.csv``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from go1study import env as go1env
+from go1study import model as go1
+from go1study._validate import check_choice, check_int, check_positive, check_real
+from go1study.io import atomic_write_text, config_to_dict, env_config_from_dict
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Everything that defines one PPO training run."""
+
+    total_timesteps: int = 1_000_000
+    """Environment steps to train for (all envs together)."""
+    n_envs: int = 1
+    """Parallel environments."""
+    vec_env: str = "dummy"
+    """``dummy`` (all envs in this process) or ``subproc`` (one process each)."""
+    learning_rate: float = 3e-4
+    n_steps: int = 2048
+    """Steps per env per rollout."""
+    batch_size: int = 64
+    n_epochs: int = 10
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layers of both the policy and the value network."""
+    log_std_init: float = 0.0
+    normalize_obs: bool = True
+    """Running observation normalization (saved with the policy)."""
+    normalize_reward: bool = False
+    seed: int = 0
+    torch_threads: int = 1
+    """Torch CPU threads; 1 leaves the other core to the simulation."""
+    env: go1env.EnvConfig = field(default_factory=go1env.EnvConfig)
+    """The environment trained on."""
+
+    def __post_init__(self):
+        check_int("PPOConfig.total_timesteps", self.total_timesteps, min_value=1)
+        check_int("PPOConfig.n_envs", self.n_envs, min_value=1, max_value=256)
+        check_choice("PPOConfig.vec_env", self.vec_env, ("dummy", "subproc"))
+        check_positive("PPOConfig.learning_rate", self.learning_rate)
+        check_int("PPOConfig.n_steps", self.n_steps, min_value=2)
+        check_int("PPOConfig.batch_size", self.batch_size, min_value=2)
+        check_int("PPOConfig.n_epochs", self.n_epochs, min_value=1)
+        check_real("PPOConfig.gamma", self.gamma, min_value=0.0, max_value=1.0)
+        check_real("PPOConfig.gae_lambda", self.gae_lambda, min_value=0.0, max_value=1.0)
+        check_positive("PPOConfig.clip_range", self.clip_range)
+        check_real("PPOConfig.ent_coef", self.ent_coef, min_value=0.0)
+        check_int("PPOConfig.seed", self.seed, min_value=0)
+        check_int("PPOConfig.torch_threads", self.torch_threads, min_value=1)
+        if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
+            raise ValueError(f"PPOConfig.net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
+        if not isinstance(self.env, go1env.EnvConfig):
+            raise TypeError(f"PPOConfig.env must be an EnvConfig, got {self.env!r}")
+
+
+def paper() -> PPOConfig:
+    """The paper's PPO: lr 5.9e-4, n_steps 128, clip 0.2, 1e6 steps; SB3 defaults otherwise.
+
+    SB3 defaults kept: batch_size 64, n_epochs 10, gamma 0.99, gae_lambda 0.95,
+    ent_coef 0.0, vf_coef 0.5, max_grad_norm 0.5, net_arch (64, 64), one env.
+    Observation normalization stays on (rl-zoo3's usual setting for MuJoCo
+    locomotion); the env is our default Go1Walk-v0.
+    """
+    return PPOConfig(total_timesteps=1_000_000, n_envs=1, learning_rate=5.9e-4, n_steps=128, clip_range=0.2)
+
+
+def tuned() -> PPOConfig:
+    """What walks here: 16 envs, larger rollouts and batches, pushes during training."""
+    return PPOConfig(
+        total_timesteps=3_000_000,
+        n_envs=16,
+        learning_rate=3e-4,
+        n_steps=256,
+        batch_size=1024,
+        n_epochs=5,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_range=0.2,
+        ent_coef=0.0,
+        net_arch=(128, 128),
+        log_std_init=-0.5,
+        normalize_obs=True,
+        normalize_reward=True,
+        env=dataclasses.replace(go1env.default_config(), push=go1env.PushConfig(enabled=True, max_force_n=150.0)),
+    )
+
+
+PRESETS = {"paper": paper, "tuned": tuned}
+
+
+# --------------------------------------------------------------------------------------
+# Training
+# --------------------------------------------------------------------------------------
+def _make_vec_env(cfg: PPOConfig):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    cls = DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv
+    venv = make_vec_env(go1env.Go1WalkEnv, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=cls,
+                        env_kwargs={"config": cfg.env})
+    if cfg.normalize_obs or cfg.normalize_reward:
+        venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
+                            gamma=cfg.gamma, clip_obs=10.0)
+    return venv
+
+
+class _CurveCallback:
+    """Collects the learning curve (one row per rollout) and drives a tqdm bar."""
+
+    def __new__(cls, total, progress):
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class Callback(BaseCallback):
+            def __init__(self):
+                super().__init__()
+                self.rows = []
+                self.bar = None
+                self.t0 = time.perf_counter()
+
+            def _on_training_start(self):
+                if progress:
+                    from tqdm.auto import tqdm
+
+                    self.bar = tqdm(total=total, unit="step", desc="PPO", smoothing=0.1)
+
+            def _on_step(self):
+                if self.bar is not None:
+                    self.bar.update(self.training_env.num_envs)
+                return True
+
+            def _on_rollout_end(self):
+                buf = self.model.ep_info_buffer
+                self.rows.append({
+                    "timesteps": self.num_timesteps,
+                    "wall_s": time.perf_counter() - self.t0,
+                    "ep_reward_mean": float(np.mean([e["r"] for e in buf])) if buf else np.nan,
+                    "ep_length_mean": float(np.mean([e["l"] for e in buf])) if buf else np.nan,
+                    "episodes": len(buf),
+                })
+
+            def _on_training_end(self):
+                if self.bar is not None:
+                    self.bar.close()
+
+        return Callback()
+
+
+def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:
+    """Train PPO with ``cfg`` and save the policy folder to ``out_dir``.
+
+    Args:
+        cfg: the run's :class:`PPOConfig`.
+        out_dir: folder to write (created; existing files are replaced atomically).
+        progress: show a tqdm bar.
+
+    Returns:
+        ``out_dir`` as a Path.
+    """
+    import pandas as pd
+    import torch
+    from stable_baselines3 import PPO
+
+    if not isinstance(cfg, PPOConfig):
+        raise TypeError(f"cfg must be a PPOConfig (see go1study.rl.tuned()), got {cfg!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(cfg.torch_threads)
+    venv = _make_vec_env(cfg)
+    policy_kwargs = {"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
+                     "log_std_init": cfg.log_std_init}
+    model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+                batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+                clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
+                max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
+                verbose=0)
+    callback = _CurveCallback(cfg.total_timesteps, progress)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=cfg.total_timesteps, callback=callback)
+    wall = time.perf_counter() - t0
+    _save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows))
+    venv.close()
+    return out
+
+
+def _save_policy(out: Path, model, venv, cfg: PPOConfig, wall_s: float, curve) -> None:
+    import mujoco
+    import stable_baselines3
+    import torch
+
+    import go1study
+    from go1study.io import atomic_write_csv
+    from go1study.runner import git_commit
+
+    tmp = out / "model.tmp.zip"
+    model.save(str(tmp))
+    os.replace(tmp, out / "model.zip")
+    if hasattr(venv, "obs_rms"):
+        tmp = out / "vecnormalize.pkl.tmp"
+        venv.save(str(tmp))
+        os.replace(tmp, out / "vecnormalize.pkl")
+    atomic_write_text(out / "config.json", json.dumps(config_to_dict(cfg), indent=2))
+    meta = {"seed": cfg.seed, "total_timesteps": int(model.num_timesteps), "wall_time_s": wall_s,
+            "steps_per_s": model.num_timesteps / wall_s, "package_version": go1study.__version__,
+            "git_commit": git_commit(), "sb3_version": stable_baselines3.__version__,
+            "torch_version": torch.__version__, "mujoco_version": mujoco.__version__,
+            "cpu_count": os.cpu_count()}
+    atomic_write_text(out / "meta.json", json.dumps(meta, indent=2))
+    atomic_write_csv(out / "learning_curve.csv", curve)
+
+
+def load_config(policy_dir: str | Path) -> PPOConfig:
+    """The :class:`PPOConfig` a policy folder was trained with."""
+    d = json.loads((Path(policy_dir) / "config.json").read_text())
+    d["env"] = env_config_from_dict(d["env"])
+    d["net_arch"] = tuple(d["net_arch"])
+    return PPOConfig(**d)
+
+
+# --------------------------------------------------------------------------------------
+# The runner adapter
+# --------------------------------------------------------------------------------------
+class PPOController:
+    """Runs a trained policy through :func:`go1study.runner.run`.
+
+    The observation is built by the env's own :class:`~go1study.env.Observer`
+    from the runner's simulation, normalized with the saved statistics, and the
+    deterministic (mean) action is applied as joint targets, exactly as in the env.
+
+    Args:
+        policy_dir: a policy folder written by :func:`train` (default: the shipped one).
+    """
+
+    name = "ppo"
+
+    def __init__(self, policy_dir: str | Path | None = None):
+        import pickle
+
+        from stable_baselines3 import PPO
+
+        from go1study.paths import POLICY_DIR
+
+        policy_dir = Path(policy_dir) if policy_dir is not None else POLICY_DIR / "ppo_tuned"
+        if not (policy_dir / "model.zip").is_file():
+            raise FileNotFoundError(
+                f"no trained policy at {policy_dir} (model.zip missing); train one with "
+                f"`python -m go1study.rl train --preset tuned --out {policy_dir}` or run notebooks/02_train_ppo.py"
+            )
+        self.policy_dir = policy_dir
+        self.config = load_config(policy_dir)
+        self.model = PPO.load(str(policy_dir / "model.zip"), device="cpu")
+        self.obs_mean = self.obs_var = None
+        norm = policy_dir / "vecnormalize.pkl"
+        if norm.is_file():
+            with open(norm, "rb") as fh:
+                vn = pickle.load(fh)
+            if vn.norm_obs:
+                self.obs_mean, self.obs_var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+                self.clip_obs, self.eps = vn.clip_obs, vn.epsilon
+        env_cfg = self.config.env
+        self.control_dt_s = env_cfg.control_dt_s
+        self.action_scale = env_cfg.action_scale_rad
+        self.cadence = env_cfg.reward.gait_cadence_hz
+        self._observer = None
+        self._last_action = np.zeros(12)
+        self._command = np.zeros(3)
+
+    def reset(self, *, model, data, scenario) -> None:
+        if abs(scenario.model.timestep_s - self.config.env.model.timestep_s) > 1e-12:
+            raise ValueError(f"scenario.model.timestep_s={scenario.model.timestep_s} differs from the policy's "
+                             f"training timestep {self.config.env.model.timestep_s}")
+        self._observer = go1env.Observer(go1.Layout(model))
+        self._last_action = np.zeros(12)
+        self._command = np.array([scenario.command_vx_mps, 0.0, 0.0])
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self.obs_mean is None:
+            return obs
+        return np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + self.eps), -self.clip_obs, self.clip_obs)
+
+    def act(self, *, model, data) -> np.ndarray:
+        phase = (data.time * self.cadence) % 1.0
+        obs = self._observer(data, last_action=self._last_action, command=self._command, phase=phase)
+        action, _ = self.model.predict(self.normalize(obs).astype(np.float32), deterministic=True)
+        action = np.clip(action, -1.0, 1.0)
+        self._last_action = action.astype(np.float64)
+        return go1.HOME_JOINTS + self.action_scale * self._last_action
+
+    def describe(self) -> dict:
+        return {"controller": self.name, "policy_dir": str(self.policy_dir), "control_dt_s": self.control_dt_s}
+
+
+def main(argv=None) -> None:
+    """``python -m go1study.rl train --preset tuned --out DIR [--timesteps N] [--seed S]``."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m go1study.rl", description=main.__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("train", help="train a PPO policy")
+    t.add_argument("--preset", choices=sorted(PRESETS), default="tuned")
+    t.add_argument("--out", required=True)
+    t.add_argument("--timesteps", type=int, default=None)
+    t.add_argument("--seed", type=int, default=None)
+    args = p.parse_args(argv)
+    cfg = PRESETS[args.preset]()
+    if args.timesteps is not None:
+        cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps)
+    if args.seed is not None:
+        cfg = dataclasses.replace(cfg, seed=args.seed)
+    out = train(cfg, args.out)
+    print(f"saved policy to {out}")
+
+
+if __name__ == "__main__":
+    main()

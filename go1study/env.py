@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from go1study import model as go1
+from go1study.gait import trot_reference_heights
 from go1study._validate import check_positive, check_real
 
 #: Observation blocks in order, with their sizes.
@@ -39,8 +40,6 @@ OBS_LAYOUT = (
     ("gait_clock", 2),  # sin, cos of the trot phase
 )
 OBS_DIM = sum(n for _, n in OBS_LAYOUT)
-#: Trot: diagonal pairs (FL, RR) and (FR, RL) half a cycle apart, in leg order FL, FR, RL, RR.
-TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
 
 
 @dataclass(frozen=True)
@@ -192,12 +191,6 @@ class Observer:
 
 _HOME32 = go1.HOME_JOINTS.astype(np.float32)
 _BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
-
-
-def trot_reference_heights(phase: float, swing_height_m: float) -> np.ndarray:
-    """Reference foot clearance (m) of the four feet at gait ``phase`` (cycles)."""
-    s = np.sin(2 * np.pi * (phase + TROT_OFFSETS))
-    return swing_height_m * np.maximum(s, 0.0)
 
 
 class Go1WalkEnv(gym.Env):

@@ -210,8 +210,8 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
         s = spec.add_sensor()
         s.name, s.type, s.objtype, s.objname = name, stype, objtype, objname
 
-    add("trunk_zaxis", S.mjSENS_FRAMEZAXIS, O.mjOBJ_BODY, "trunk")
-    add("trunk_xaxis", S.mjSENS_FRAMEXAXIS, O.mjOBJ_BODY, "trunk")
+    add("trunk_zaxis", S.mjSENS_FRAMEZAXIS, O.mjOBJ_XBODY, "trunk")  # body frame, not inertial
+    add("trunk_xaxis", S.mjSENS_FRAMEXAXIS, O.mjOBJ_XBODY, "trunk")
     add("com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, "trunk")
     add("com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "trunk")
     add("trunk_vel_local", S.mjSENS_VELOCIMETER, O.mjOBJ_SITE, "imu")

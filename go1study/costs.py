@@ -1,0 +1,271 @@
+"""Planning costs as data: each term is a residual, a norm and a weight.
+
+The planner evaluates every term on a whole batch of rollouts at once: a
+residual maps the rollout arrays (shape ``(N candidates, H steps, ...)``) to
+``(N, H, dim)``, a norm turns that into ``(N, H)``, and the weighted sum over
+terms and steps is the candidate's total cost. Change a weight with
+``cost.with_weight("gait", 1.0)``; list the terms with ``cost.table()``.
+
+Norms (``r`` the residual vector, ``p`` the norm parameter):
+
+* ``quadratic``: ½ Σ r²
+* ``smooth_abs``: Σ (√(r² + p²) − p), quadratic near 0 and linear far away
+* ``l2``: √(Σ r² + p²) − p, the Euclidean length, smoothed at 0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from go1study import gait
+from go1study import model as go1
+from go1study._validate import check_choice, check_positive, check_real
+
+NORMS = ("quadratic", "smooth_abs", "l2")
+GRAVITY = 9.81
+
+
+@dataclass
+class RolloutBatch:
+    """What residuals see: the planned rollouts as arrays.
+
+    ``time`` (N, H) s; ``qpos`` (N, H, 19); ``qvel`` (N, H, 18); ``ctrl``
+    (N, H, 12) joint targets; ``sensor(name)`` (N, H, dim) from the model's
+    sensors; ``params`` the cost's :class:`CostParams`.
+    """
+
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    sensordata: np.ndarray
+    layout: go1.Layout
+    params: "CostParams"
+    kp: float
+    kv: float
+    torque_limits: np.ndarray
+
+    def sensor(self, name: str) -> np.ndarray:
+        return self.sensordata[..., self.layout.sensor(name)]
+
+    def feet_pos(self) -> np.ndarray:
+        """(N, H, 4, 3) foot centre positions."""
+        return np.stack([self.sensor(f"foot_pos_{leg}") for leg in go1.LEGS], axis=-2)
+
+
+# --------------------------------------------------------------------------------------
+# Residuals
+# --------------------------------------------------------------------------------------
+def _upright(b: RolloutBatch) -> np.ndarray:
+    z = b.sensor("trunk_zaxis").copy()
+    z[..., 2] -= 1.0
+    return z
+
+
+def _height(b: RolloutBatch) -> np.ndarray:
+    feet_z = b.feet_pos()[..., 2].mean(axis=-1)
+    trunk_z = b.qpos[..., 2]
+    return (trunk_z - feet_z - b.params.height_m)[..., None]
+
+
+def _gait(b: RolloutBatch) -> np.ndarray:
+    p = b.params
+    ref = gait.trot_reference_heights(gait.phase_at(b.time, p.cadence_hz), p.swing_height_m)
+    return b.feet_pos()[..., 2] - go1.FOOT_RADIUS_M - ref
+
+
+def _balance(b: RolloutBatch) -> np.ndarray:
+    com = b.sensor("com_pos")
+    vel = b.sensor("com_vel")
+    feet = b.feet_pos()
+    height = np.maximum(com[..., 2] - feet[..., 2].mean(axis=-1), 0.05)
+    capture = com[..., :2] + vel[..., :2] * np.sqrt(height / GRAVITY)[..., None]
+    return capture - feet[..., :2].mean(axis=-2)
+
+
+def _effort(b: RolloutBatch) -> np.ndarray:
+    q = b.qpos[..., 7:19]
+    qd = b.qvel[..., 6:18]
+    tau = np.clip(b.kp * (b.ctrl - q) - b.kv * qd, -b.torque_limits, b.torque_limits)
+    return tau / b.torque_limits
+
+
+def _posture(b: RolloutBatch) -> np.ndarray:
+    return b.qpos[..., 7:19] - go1.HOME_JOINTS
+
+
+def _velocity(b: RolloutBatch) -> np.ndarray:
+    vel = b.sensor("com_vel")
+    return np.stack([vel[..., 0] - b.params.goal_vx_mps, vel[..., 1]], axis=-1)
+
+
+def _velocity_paper(b: RolloutBatch) -> np.ndarray:
+    # The authors' residual: forward CoM velocity in the torso frame minus the goal,
+    # and the mean forward foot velocity (world) minus the goal.
+    local = b.sensor("trunk_vel_local")[..., 0]
+    feet_vx = np.mean([b.sensor(f"foot_vel_{leg}")[..., 0] for leg in go1.LEGS], axis=0)
+    g = b.params.goal_vx_mps
+    return np.stack([local - g, feet_vx - g], axis=-1)
+
+
+def _heading(b: RolloutBatch) -> np.ndarray:
+    x = b.sensor("trunk_xaxis")
+    return np.stack([x[..., 0] - 1.0, x[..., 1]], axis=-1)
+
+
+def _lateral(b: RolloutBatch) -> np.ndarray:
+    return b.sensor("com_pos")[..., 1:2] - b.params.lateral_target_m
+
+
+def _control(b: RolloutBatch) -> np.ndarray:
+    return b.ctrl - go1.HOME_JOINTS
+
+
+#: Residual name -> (function, description).
+RESIDUALS = {
+    "upright": (_upright, "trunk z-axis minus world z (3)"),
+    "height": (_height, "trunk height above the mean foot height minus height_m (1, m)"),
+    "gait": (_gait, "foot clearance minus the trot schedule's reference height (4, m)"),
+    "balance": (_balance, "capture point minus mean foot position, horizontal (2, m)"),
+    "effort": (_effort, "servo torque over its limit, from kp·(target − q) − kv·q̇ (12)"),
+    "posture": (_posture, "joint angles minus home (12, rad)"),
+    "velocity": (_velocity, "world CoM velocity minus (goal, 0) (2, m/s)"),
+    "velocity_paper": (_velocity_paper, "torso-frame forward CoM velocity and mean foot forward velocity "
+                                        "minus the goal (2, m/s): the authors' term"),
+    "heading": (_heading, "trunk x-axis minus world x, horizontal (2)"),
+    "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
+    "control": (_control, "joint targets minus home (12, rad)"),
+}
+
+
+def apply_norm(r: np.ndarray, norm: str, p: float) -> np.ndarray:
+    """Apply ``norm`` with parameter ``p`` over the last axis of ``r``."""
+    if norm == "quadratic":
+        return 0.5 * np.sum(r * r, axis=-1)
+    if norm == "smooth_abs":
+        return np.sum(np.sqrt(r * r + p * p) - p, axis=-1)
+    if norm == "l2":
+        return np.sqrt(np.sum(r * r, axis=-1) + p * p) - p
+    raise ValueError(f"norm must be one of {list(NORMS)}, got {norm!r}")
+
+
+@dataclass(frozen=True)
+class CostTerm:
+    """One weighted term of the planning cost."""
+
+    residual: str
+    """A key of :data:`RESIDUALS`."""
+    weight: float
+    norm: str = "quadratic"
+    """One of ``quadratic``, ``smooth_abs``, ``l2``."""
+    norm_param: float = 0.1
+    """Smoothing parameter ``p`` of ``smooth_abs`` and ``l2``."""
+
+    def __post_init__(self):
+        check_choice("CostTerm.residual", self.residual, RESIDUALS)
+        check_real("CostTerm.weight", self.weight, min_value=0.0)
+        check_choice("CostTerm.norm", self.norm, NORMS)
+        check_positive("CostTerm.norm_param", self.norm_param)
+
+
+@dataclass(frozen=True)
+class CostParams:
+    """Targets shared by the residuals."""
+
+    goal_vx_mps: float = 0.5
+    """Forward velocity goal (m/s); the MPC controller sets it from the scenario."""
+    height_m: float = 0.25
+    """Trunk height above the mean foot centre height (m); home is about 0.25."""
+    cadence_hz: float = 2.0
+    """Trot frequency of the gait schedule (Hz)."""
+    swing_height_m: float = 0.05
+    """Peak foot clearance of the schedule (m)."""
+    lateral_target_m: float = 0.0
+    """Lateral position the ``lateral`` residual holds (m)."""
+
+
+@dataclass(frozen=True)
+class Cost:
+    """A planning cost: weighted terms plus the targets they share."""
+
+    terms: tuple[CostTerm, ...]
+    params: CostParams = field(default_factory=CostParams)
+    name: str = "custom"
+
+    def __post_init__(self):
+        if not self.terms or not all(isinstance(t, CostTerm) for t in self.terms):
+            raise TypeError(f"Cost.terms must be a non-empty tuple of CostTerm, got {self.terms!r}")
+        names = [t.residual for t in self.terms]
+        if len(set(names)) != len(names):
+            raise ValueError(f"Cost.terms has a residual twice: {names}")
+
+    def with_weight(self, residual: str, weight: float) -> "Cost":
+        """A copy with one term's weight changed (adds the term with a quadratic norm if absent)."""
+        check_choice("residual", residual, RESIDUALS)
+        terms = list(self.terms)
+        for i, t in enumerate(terms):
+            if t.residual == residual:
+                terms[i] = dataclasses.replace(t, weight=weight)
+                break
+        else:
+            terms.append(CostTerm(residual, weight))
+        return dataclasses.replace(self, terms=tuple(terms))
+
+    def with_params(self, **kwargs) -> "Cost":
+        return dataclasses.replace(self, params=dataclasses.replace(self.params, **kwargs))
+
+    def evaluate(self, batch: RolloutBatch) -> np.ndarray:
+        """Total cost of each candidate, shape (N,): Σ over steps and terms of weight × norm."""
+        total = np.zeros(batch.time.shape[0])
+        for t in self.terms:
+            if t.weight == 0:
+                continue
+            r = RESIDUALS[t.residual][0](batch)
+            total += t.weight * apply_norm(r, t.norm, t.norm_param).sum(axis=1)
+        return total
+
+    def breakdown(self, batch: RolloutBatch) -> pd.DataFrame:
+        """Per-term cost of each candidate (a tidy frame: candidate, term, cost)."""
+        rows = []
+        for t in self.terms:
+            r = RESIDUALS[t.residual][0](batch)
+            c = t.weight * apply_norm(r, t.norm, t.norm_param).sum(axis=1)
+            rows += [{"candidate": i, "term": t.residual, "cost": float(v)} for i, v in enumerate(c)]
+        return pd.DataFrame(rows)
+
+    def table(self) -> pd.DataFrame:
+        """The terms as a table, for notebooks."""
+        return pd.DataFrame([{"term": t.residual, "weight": t.weight, "norm": t.norm,
+                              "norm_param": t.norm_param, "residual": RESIDUALS[t.residual][1]}
+                             for t in self.terms])
+
+
+def paper_task() -> Cost:
+    """The authors' public MJPC Go1 task: upright (3), velocity (1), heading (1), control (0.2)."""
+    return Cost(name="paper_task", terms=(
+        CostTerm("upright", 3.0, "quadratic"),
+        CostTerm("velocity_paper", 1.0, "smooth_abs", 0.1),
+        CostTerm("heading", 1.0, "quadratic"),
+        CostTerm("control", 0.2, "quadratic"),
+    ))
+
+
+def walking() -> Cost:
+    """A walking cost in the spirit of MJPC's quadruped task, with a 2 Hz trot schedule."""
+    return Cost(name="walking", terms=(
+        CostTerm("upright", 3.0, "quadratic"),
+        CostTerm("height", 30.0, "quadratic"),
+        CostTerm("gait", 50.0, "quadratic"),
+        CostTerm("balance", 0.5, "quadratic"),
+        CostTerm("effort", 0.03, "quadratic"),
+        CostTerm("posture", 0.05, "quadratic"),
+        CostTerm("velocity", 2.0, "smooth_abs", 0.1),
+        CostTerm("heading", 1.0, "quadratic"),
+    ))
+
+
+COSTS = {"paper_task": paper_task, "walking": walking}

@@ -1,0 +1,24 @@
+"""The trot schedule shared by the PPO reward and the MPC walking cost.
+
+A trot moves the diagonal leg pairs (FL, RR) and (FR, RL) half a cycle apart.
+Each foot's reference clearance is ``swing_height * max(0, sin(2π(phase + offset)))``:
+in the air for half of the cycle, on the ground for the other half.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Phase offsets in leg order FL, FR, RL, RR (cycles).
+TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
+
+
+def phase_at(time_s, cadence_hz: float):
+    """Gait phase in cycles, in [0, 1), at ``time_s``."""
+    return np.mod(np.asarray(time_s) * cadence_hz, 1.0)
+
+
+def trot_reference_heights(phase, swing_height_m: float) -> np.ndarray:
+    """Reference foot clearance (m) of the four feet: shape ``phase.shape + (4,)``."""
+    s = np.sin(2 * np.pi * (np.asarray(phase)[..., None] + TROT_OFFSETS))
+    return swing_height_m * np.maximum(s, 0.0)

@@ -1,0 +1,355 @@
+"""Predictive sampling, as in MuJoCo MPC, in Python over ``mujoco.rollout``.
+
+Every ``replan_period_s`` of *simulated* time the planner:
+
+1. reads the true state of the simulation;
+2. makes N candidate plans, each a spline of K knots over the horizon:
+   candidate 0 is the previous best plan resampled at the current time (so
+   the plan never gets worse), the others add Gaussian noise of
+   ``std = exploration × half the control range`` at every knot, clamped to
+   the range;
+3. rolls all candidates out on a planning model (the same robot and terrain,
+   optionally with feet-only collisions and fewer solver iterations) with
+   ``mujoco.rollout.Rollout`` (a persistent thread pool, preallocated buffers);
+4. scores them with a :class:`~go1study.costs.Cost`, vectorized in numpy
+   over candidates and steps, and keeps the lowest.
+
+Between replans the controller applies the best spline evaluated at the
+current time. Because planning happens in simulated time, results do not
+depend on how fast the computer is; only the real-time factor does.
+
+An optional derivative-free refinement (``refine_iterations > 0``) runs a
+few cross-entropy iterations per replan: it resamples around the mean of the
+elite candidates with a shrinking spread. Plain predictive sampling
+(``refine_iterations = 0``) is the paper's method and the default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time as _time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from go1study import costs as costlib
+from go1study import model as go1
+from go1study._validate import check_choice, check_int, check_positive, check_real
+
+INTERPOLATIONS = ("zero", "linear", "cubic")
+
+
+# --------------------------------------------------------------------------------------
+# Splines
+# --------------------------------------------------------------------------------------
+def interpolate(knot_times: np.ndarray, knot_values: np.ndarray, query_times: np.ndarray, kind: str) -> np.ndarray:
+    """Evaluate a spline through ``(knot_times, knot_values)`` at ``query_times``.
+
+    Args:
+        knot_times: (K,) increasing knot times.
+        knot_values: (K, ...) values at the knots.
+        query_times: (Q,) times; outside the knots the end values are held.
+        kind: ``zero`` (hold the previous knot), ``linear`` or ``cubic``
+            (Hermite with finite-difference slopes, as MJPC's cubic spline).
+
+    Returns:
+        (Q, ...) values. The map is linear in ``knot_values``.
+    """
+    check_choice("kind", kind, INTERPOLATIONS)
+    tk = np.asarray(knot_times, dtype=float)
+    vk = np.asarray(knot_values, dtype=float)
+    q = np.clip(np.asarray(query_times, dtype=float), tk[0], tk[-1])
+    K = len(tk)
+    if K == 1:
+        return np.repeat(vk[:1], len(q), axis=0)
+    seg = np.clip(np.searchsorted(tk, q, side="right") - 1, 0, K - 2)
+    t0, t1 = tk[seg], tk[seg + 1]
+    u = (q - t0) / (t1 - t0)
+    shape = (len(q),) + (1,) * (vk.ndim - 1)
+    u = u.reshape(shape)
+    p0, p1 = vk[seg], vk[seg + 1]
+    if kind == "zero":
+        return np.where(u >= 1.0, p1, p0)
+    if kind == "linear":
+        return p0 + u * (p1 - p0)
+    # Finite-difference slopes: central inside, one-sided at the ends.
+    slopes = np.empty_like(vk)
+    slopes[1:-1] = (vk[2:] - vk[:-2]) / (tk[2:] - tk[:-2]).reshape((-1,) + (1,) * (vk.ndim - 1))
+    slopes[0] = (vk[1] - vk[0]) / (tk[1] - tk[0])
+    slopes[-1] = (vk[-1] - vk[-2]) / (tk[-1] - tk[-2])
+    dt = (t1 - t0).reshape(shape)
+    u2, u3 = u * u, u * u * u
+    h00, h10, h01, h11 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2
+    return h00 * p0 + h10 * dt * slopes[seg] + h01 * p1 + h11 * dt * slopes[seg + 1]
+
+
+def interpolation_matrix(knot_times: np.ndarray, query_times: np.ndarray, kind: str) -> np.ndarray:
+    """(Q, K) matrix W with ``interpolate(knot_times, V, query_times, kind) == W @ V``."""
+    return interpolate(knot_times, np.eye(len(knot_times)), query_times, kind)
+
+
+# --------------------------------------------------------------------------------------
+# Configuration
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Predictive-sampling settings. Presets: :func:`paper`, :func:`tuned`."""
+
+    n_samples: int = 10
+    """Candidate plans per replan, including the previous best."""
+    horizon_s: float = 0.35
+    """Planning horizon (s)."""
+    planning_timestep_s: float = 0.01
+    """Physics step of the planning model (s)."""
+    n_knots: int = 3
+    """Spline knots spread evenly over the horizon."""
+    interpolation: str = "cubic"
+    """``zero``, ``linear`` or ``cubic``."""
+    exploration: float = 0.1
+    """Noise std as a fraction of half the control range."""
+    replan_period_s: float = 0.01
+    """Simulated time between replans (s)."""
+    control_dt_s: float = 0.01
+    """How often the runner asks for an action (s): the spline is evaluated each time."""
+    feet_only_collisions: bool = True
+    """Planning model ignores every robot contact but the feet (cheaper, same dynamics otherwise)."""
+    solver_iterations: int = 100
+    """Constraint-solver iterations of the planning model."""
+    nthread: int | None = None
+    """Rollout threads; None uses every core."""
+    refine_iterations: int = 0
+    """Extra cross-entropy iterations per replan (0: plain predictive sampling)."""
+    n_elite: int = 4
+    """Cross-entropy: candidates averaged into the next mean."""
+    cost: costlib.Cost = field(default_factory=costlib.walking)
+    """The planning cost."""
+
+    def __post_init__(self):
+        check_int("PlannerConfig.n_samples", self.n_samples, min_value=1, max_value=4096)
+        check_positive("PlannerConfig.horizon_s", self.horizon_s)
+        check_positive("PlannerConfig.planning_timestep_s", self.planning_timestep_s)
+        if self.horizon_s < self.planning_timestep_s:
+            raise ValueError(f"PlannerConfig.horizon_s must be >= planning_timestep_s "
+                             f"({self.planning_timestep_s}), got {self.horizon_s}")
+        check_int("PlannerConfig.n_knots", self.n_knots, min_value=1, max_value=32)
+        check_choice("PlannerConfig.interpolation", self.interpolation, INTERPOLATIONS)
+        check_real("PlannerConfig.exploration", self.exploration, min_value=0.0, max_value=2.0)
+        check_positive("PlannerConfig.replan_period_s", self.replan_period_s)
+        check_positive("PlannerConfig.control_dt_s", self.control_dt_s)
+        check_int("PlannerConfig.solver_iterations", self.solver_iterations, min_value=1)
+        if self.nthread is not None:
+            check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
+        check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
+        check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
+        if not isinstance(self.cost, costlib.Cost):
+            raise TypeError(f"PlannerConfig.cost must be a go1study.costs.Cost, got {self.cost!r}")
+
+    @property
+    def horizon_steps(self) -> int:
+        return max(1, int(round(self.horizon_s / self.planning_timestep_s)))
+
+    @property
+    def threads(self) -> int:
+        return self.nthread if self.nthread is not None else (os.cpu_count() or 1)
+
+
+def paper() -> PlannerConfig:
+    """The authors' MJPC settings: 10 candidates, 0.35 s, 0.01 s, 3 cubic knots, exploration 0.1, their cost."""
+    return PlannerConfig(n_samples=10, horizon_s=0.35, planning_timestep_s=0.01, n_knots=3,
+                         interpolation="cubic", exploration=0.1, cost=costlib.paper_task())
+
+
+def tuned() -> PlannerConfig:
+    """Chosen from the sweep in notebooks/03_mpc_tuning.py (walking cost, trot schedule)."""
+    return PlannerConfig(n_samples=32, horizon_s=0.3, planning_timestep_s=0.01, n_knots=4,
+                         interpolation="cubic", exploration=0.1, replan_period_s=0.01,
+                         cost=costlib.walking())
+
+
+PRESETS = {"paper": paper, "tuned": tuned}
+
+
+# --------------------------------------------------------------------------------------
+# The planner
+# --------------------------------------------------------------------------------------
+class PredictiveSampler:
+    """Plans joint-target splines for the Go1 by predictive sampling.
+
+    Args:
+        config: the :class:`PlannerConfig`.
+        scene: the scene the robot is in (the planning model includes its terrain).
+        model_cfg: the simulated robot's settings; the planning model copies its
+            gains and limits and uses ``config.planning_timestep_s``.
+        seed: seed of the sampling noise.
+    """
+
+    def __init__(self, config: PlannerConfig, scene: go1.SceneConfig, *, model_cfg: go1.ModelConfig | None = None,
+                 seed: int = 0):
+        if not isinstance(config, PlannerConfig):
+            raise TypeError(f"config must be a PlannerConfig, got {config!r}")
+        self.config = config
+        model_cfg = go1.ModelConfig() if model_cfg is None else model_cfg
+        self.model_cfg = dataclasses.replace(model_cfg, timestep_s=config.planning_timestep_s,
+                                             feet_only_collisions=config.feet_only_collisions,
+                                             solver_iterations=config.solver_iterations)
+        self.model = go1.make_model(scene, self.model_cfg)
+        self.layout = go1.Layout(self.model)
+        self.nstate = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        H, K, N, nu = config.horizon_steps, config.n_knots, config.n_samples, self.model.nu
+        self.H, self.K, self.N = H, K, N
+        self.knot_offsets = np.linspace(0.0, config.horizon_s, K) if K > 1 else np.zeros(1)
+        self.step_offsets = np.arange(H) * config.planning_timestep_s
+        self.W = interpolation_matrix(self.knot_offsets, self.step_offsets, config.interpolation)
+        self.lo, self.hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
+        self.sigma = config.exploration * 0.5 * (self.hi - self.lo)
+        nthread = config.threads
+        self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else None)
+        self._datas = [mujoco.MjData(self.model) for _ in range(max(1, nthread))]
+        self._models = [self.model] * N
+        self.knots = np.zeros((N, K, nu))
+        self.ctrl = np.zeros((N, H, nu))
+        self.state_out = np.zeros((N, H, self.nstate))
+        self.sens_out = np.zeros((N, H, self.model.nsensordata))
+        self.init_state = np.zeros((N, self.nstate))
+        self.cost = config.cost
+        self.rng = np.random.default_rng(seed)
+        self.reset(seed=seed)
+        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0}
+
+    def reset(self, *, seed: int | None = None, t0: float = 0.0) -> None:
+        """Forget the plan (back to holding the home pose) and optionally reseed."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.plan_t0 = t0
+        self.plan_knots = np.tile(go1.HOME_JOINTS, (self.K, 1))
+        self.best_cost = np.nan
+        self.last_costs = None
+
+    def close(self) -> None:
+        self._pool.close()
+
+    def set_goal(self, goal_vx_mps: float) -> None:
+        self.cost = self.cost.with_params(goal_vx_mps=float(goal_vx_mps))
+
+    def action(self, t: float) -> np.ndarray:
+        """The current best plan evaluated at time ``t`` (12 joint targets)."""
+        return interpolate(self.plan_t0 + self.knot_offsets, self.plan_knots, np.array([t]),
+                           self.config.interpolation)[0]
+
+    def _rollout(self, knots: np.ndarray) -> np.ndarray:
+        np.einsum("hk,nku->nhu", self.W, knots, out=self.ctrl)
+        t0 = _time.perf_counter()
+        # skip_checks: shapes and dtypes are fixed at construction (no singleton expansion).
+        self._pool.rollout(self._models, self._datas, self.init_state, self.ctrl, state=self.state_out,
+                           sensordata=self.sens_out, nstep=self.H, skip_checks=True)
+        self.stats["rollout_wall_s"] += _time.perf_counter() - t0
+        s = self.state_out
+        batch = costlib.RolloutBatch(
+            time=s[..., 0], qpos=s[..., 1:1 + self.model.nq], qvel=s[..., 1 + self.model.nq:],
+            ctrl=self.ctrl, sensordata=self.sens_out, layout=self.layout, params=self.cost.params,
+            kp=self.model_cfg.kp, kv=self.model_cfg.kv, torque_limits=self.model_cfg.torque_limits())
+        costs = self.cost.evaluate(batch)
+        return np.where(np.isfinite(costs), costs, np.inf)
+
+    def plan(self, data: mujoco.MjData) -> float:
+        """Replan from the state in ``data``; returns the best total cost."""
+        wall0 = _time.perf_counter()
+        t = float(data.time)
+        self._copy_state(data)
+        nominal = interpolate(self.plan_t0 + self.knot_offsets, self.plan_knots, t + self.knot_offsets,
+                              self.config.interpolation)
+        knots = self.knots
+        knots[0] = nominal
+        noise = self.rng.standard_normal((self.N - 1, self.K, self.model.nu)) * self.sigma
+        np.clip(nominal + noise, self.lo, self.hi, out=knots[1:])
+        costs = self._rollout(knots)
+        best = int(np.argmin(costs))
+        best_knots, best_cost = knots[best].copy(), costs[best]
+        for it in range(self.config.refine_iterations):
+            # Cross-entropy refinement: refit the mean to the elites, shrink the spread.
+            elite = np.argsort(costs)[: self.config.n_elite]
+            mean = knots[elite].mean(axis=0)
+            spread = self.sigma * 0.5 ** (it + 1)
+            knots[0] = best_knots
+            noise = self.rng.standard_normal((self.N - 1, self.K, self.model.nu)) * spread
+            np.clip(mean + noise, self.lo, self.hi, out=knots[1:])
+            costs = self._rollout(knots)
+            i = int(np.argmin(costs))
+            if costs[i] < best_cost:
+                best_knots, best_cost = knots[i].copy(), costs[i]
+        self.plan_knots, self.plan_t0, self.best_cost = best_knots, t, float(best_cost)
+        self.last_costs = costs.copy()
+        self.stats["replans"] += 1
+        self.stats["plan_wall_s"] += _time.perf_counter() - wall0
+        return self.best_cost
+
+    def _copy_state(self, data: mujoco.MjData) -> None:
+        # The real simulation may use another MjModel (full collisions): copy its state by layout.
+        nq, nv = self.model.nq, self.model.nv
+        self.init_state[:, 0] = data.time
+        self.init_state[:, 1:1 + nq] = data.qpos
+        self.init_state[:, 1 + nq:1 + nq + nv] = data.qvel
+
+    def rollout_candidates(self) -> dict[str, np.ndarray]:
+        """The last replan's candidates (for figures): times, controls, costs, best index."""
+        return {"time": self.state_out[..., 0].copy(), "ctrl": self.ctrl.copy(),
+                "costs": None if self.last_costs is None else self.last_costs.copy(),
+                "knot_times": self.plan_t0 + self.knot_offsets, "knots": self.knots.copy()}
+
+
+class MPCController:
+    """Predictive-sampling MPC for :func:`go1study.runner.run`.
+
+    Args:
+        config: the :class:`PlannerConfig` (default :func:`tuned`).
+    """
+
+    name = "mpc"
+
+    def __init__(self, config: PlannerConfig | None = None):
+        self.config = tuned() if config is None else config
+        if not isinstance(self.config, PlannerConfig):
+            raise TypeError(f"config must be a PlannerConfig, got {self.config!r}")
+        self.control_dt_s = self.config.control_dt_s
+        self.planner: PredictiveSampler | None = None
+        self._planner_key = None
+        self._next_plan_t = 0.0
+
+    def reset(self, *, model, data, scenario) -> None:
+        key = (scenario.scene, scenario.model)
+        if self.planner is None or self._planner_key != key:
+            if self.planner is not None:
+                self.planner.close()
+            self.planner = PredictiveSampler(self.config, scenario.scene, model_cfg=scenario.model,
+                                             seed=scenario.seed)
+            self._planner_key = key
+        self.planner.reset(seed=scenario.seed, t0=float(data.time))
+        self.planner.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0}
+        self.planner.set_goal(scenario.command_vx_mps)
+        self._next_plan_t = float(data.time)
+
+    def act(self, *, model, data) -> np.ndarray:
+        t = float(data.time)
+        if t >= self._next_plan_t - 1e-9:
+            self.planner.plan(data)
+            self._next_plan_t = t + self.config.replan_period_s
+        return self.planner.action(t)
+
+    def describe(self) -> dict:
+        from go1study.io import config_to_dict
+
+        out = {"controller": self.name, "control_dt_s": self.control_dt_s, "planner": config_to_dict(self.config)}
+        if self.planner is not None:
+            s = self.planner.stats
+            n = max(1, s["replans"])
+            out.update(replans=s["replans"], plan_ms_mean=1e3 * s["plan_wall_s"] / n,
+                       rollout_fraction=s["rollout_wall_s"] / max(1e-12, s["plan_wall_s"]))
+        return out
+
+    def close(self) -> None:
+        if self.planner is not None:
+            self.planner.close()
+            self.planner = None

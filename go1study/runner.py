@@ -93,7 +93,8 @@ class Scenario:
     seed: int = 0
     """Seed handed to the controller (and recorded)."""
     pushes: tuple[Push, ...] = ()
-    """Pushes applied during the trial; each must end before ``duration_s``."""
+    """Pushes applied during the trial; each must end before ``duration_s``, and its start and
+    duration must be multiples of the physics step (forces act per step)."""
     log_dt_s: float = 0.02
     """Logging period of the trajectory (s); a multiple of the physics step."""
     model: go1.ModelConfig = field(default_factory=go1.ModelConfig)
@@ -121,6 +122,9 @@ class Scenario:
             raise TypeError(f"Scenario.pushes must be a tuple of Push, got {self.pushes!r}")
         object.__setattr__(self, "pushes", pushes)
         for i, p in enumerate(pushes):
+            # Forces act per physics step: a push off that grid would silently gain or lose a step of impulse.
+            _check_on_grid(f"Scenario.pushes[{i}].start_s", p.start_s, self.model.timestep_s)
+            _check_on_grid(f"Scenario.pushes[{i}].duration_s", p.duration_s, self.model.timestep_s)
             if p.end_s > self.duration_s + 1e-9:
                 raise ValueError(
                     f"Scenario.pushes[{i}] ends at {p.end_s:g} s, after the trial's duration_s={self.duration_s:g} s; "
@@ -137,6 +141,12 @@ def _check_multiple(field_name: str, value: float, step: float) -> int:
     if n < 1 or abs(ratio - n) > 1e-6:
         raise ValueError(f"{field_name} must be a positive multiple of the physics step {step:g} s, got {value!r}")
     return n
+
+
+def _check_on_grid(field_name: str, value: float, step: float) -> None:
+    ratio = value / step
+    if abs(ratio - round(ratio)) > 1e-6:
+        raise ValueError(f"{field_name} must be a multiple of the physics step {step:g} s, got {value!r}")
 
 
 @functools.cache

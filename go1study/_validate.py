@@ -75,12 +75,29 @@ def check_vector(field: str, value, length: int) -> np.ndarray:
 
 def check_array(field: str, value, *, ndim: int | None = None, finite: bool = True) -> np.ndarray:
     """Check that ``value`` converts to a float array (optionally of ``ndim`` dims, finite)."""
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{field} must be an array of numbers, got {_short(value)} of type {type(value).__name__}")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{field} must be an array of numbers, got {type(value).__name__}") from None
+        raise TypeError(f"{field} must be an array of numbers, got {_short(value)} of type "
+                        f"{type(value).__name__}") from None
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{field} must be {ndim}-dimensional, got shape {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
-        raise ValueError(f"{field} must contain only finite values (found NaN or inf)")
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        where = tuple(int(i) for i in bad) if arr.ndim > 1 else int(bad[0]) if arr.ndim else ()
+        raise ValueError(f"{field} must contain only finite values, got {float(arr[tuple(bad)])!r} at index {where}")
     return arr
+
+
+def check_bool(field: str, value) -> bool:
+    """Check that ``value`` is a bool (``numpy.bool_`` too)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{field} must be a bool, got {value!r} of type {type(value).__name__}")
+    return bool(value)
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

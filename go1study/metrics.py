@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from go1study._validate import check_array, check_positive, check_real
+from go1study._validate import check_array, check_bool, check_positive, check_real
 
 #: The paper's mass for the cost of transport (kg) and gravity (m/s²).
 PAPER_MASS_KG = 12.0
@@ -25,6 +25,14 @@ def _same_length(**arrays) -> int:
     if n == 0:
         raise ValueError(f"arrays must not be empty, got lengths {lengths}")
     return n
+
+
+def _check_frame(frame, columns: list[str]) -> None:
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(f"frame must be a pandas DataFrame (a runner Trajectory.frame), got {type(frame).__name__}")
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ValueError(f"frame lacks columns {missing}; pass a go1study.runner Trajectory.frame")
 
 
 def distance_travelled(x, y) -> float:
@@ -49,6 +57,7 @@ def mechanical_energy(torque, joint_vel, dt_s: float, *, positive_only: bool = T
     if tau.shape != qd.shape:
         raise ValueError(f"torque and joint_vel must have the same shape, got {tau.shape} and {qd.shape}")
     dt_s = check_positive("dt_s", dt_s)
+    positive_only = check_bool("positive_only", positive_only)
     power = tau * qd
     power = np.maximum(power, 0.0) if positive_only else np.abs(power)
     return float(power.sum() * dt_s)
@@ -147,6 +156,7 @@ def push_response(t, v, *, push_start_s: float, push_end_s: float, reference: fl
     push_end_s = check_real("push_end_s", push_end_s, min_value=push_start_s)
     band = check_positive("band", band)
     window_s = check_positive("window_s", window_s)
+    check_real("smooth_s", smooth_s, min_value=0.0)
     check_positive("baseline_s", baseline_s)
     if reference is None:
         pre = (t >= push_start_s - baseline_s) & (t < push_start_s)
@@ -181,18 +191,24 @@ def position_deviation(t, x, *, push_start_s: float, window_s: float = 2.0, base
     """
     t, x = check_array("t", t, ndim=1), check_array("x", x, ndim=1)
     _same_length(t=t, x=x)
+    push_start_s = check_real("push_start_s", push_start_s, min_value=0.0)
+    window_s = check_positive("window_s", window_s)
+    baseline_s = check_positive("baseline_s", baseline_s)
     pre = (t >= push_start_s - baseline_s) & (t < push_start_s)
     if pre.sum() < 2:
         raise ValueError(f"need at least two samples in the {baseline_s} s before push_start_s={push_start_s}")
     slope, icpt = np.polyfit(t[pre], x[pre], 1)
     post = (t >= push_start_s) & (t <= push_start_s + window_s)
+    if not post.any():
+        raise ValueError(f"no samples between push_start_s={push_start_s} s and {push_start_s + window_s} s "
+                         f"(t spans {t.min():g}..{t.max():g} s)")
     return float(np.max(np.abs(x[post] - (slope * t[post] + icpt))))
 
 
 def failure_time(t, failed) -> float | None:
     """First time (s) at which ``failed`` is true, or None when it never is."""
     t = check_array("t", t, ndim=1)
-    failed = np.asarray(failed, dtype=bool)
+    failed = check_array("failed", failed, ndim=1).astype(bool)
     _same_length(t=t, failed=failed)
     idx = np.flatnonzero(failed)
     return float(t[idx[0]]) if len(idx) else None
@@ -200,6 +216,7 @@ def failure_time(t, failed) -> float | None:
 
 def rms_torque_by_joint_kind(frame: pd.DataFrame) -> dict[str, float]:
     """RMS actuator torque (N·m) over the trial for abduction, hip and knee joints (all legs pooled)."""
+    _check_frame(frame, ["t"])
     kinds = {"abduction": "hip", "hip": "thigh", "knee": "calf"}
     out = {}
     for kind, part in kinds.items():
@@ -213,7 +230,11 @@ def rms_torque_by_joint_kind(frame: pd.DataFrame) -> dict[str, float]:
 def trajectory_cost_of_transport(frame: pd.DataFrame, *, mass_kg: float = PAPER_MASS_KG,
                                  positive_only: bool = True, after_s: float = 0.0) -> float:
     """Cost of transport of a runner trajectory (see :func:`cost_of_transport`)."""
+    _check_frame(frame, ["t", "x", "y"])
+    check_real("after_s", after_s, min_value=0.0)
     f = frame[frame["t"] >= after_s]
+    if len(f) < 2:
+        raise ValueError(f"need at least two rows with t >= after_s={after_s} s, got {len(f)}")
     tau = f[[c for c in f.columns if c.startswith("tau_")]].to_numpy()
     qd = f[[c for c in f.columns if c.startswith("dq_")]].to_numpy()
     dt = float(np.median(np.diff(f["t"].to_numpy())))
@@ -223,6 +244,8 @@ def trajectory_cost_of_transport(frame: pd.DataFrame, *, mass_kg: float = PAPER_
 
 def summarize(frame: pd.DataFrame, *, after_s: float = 2.0) -> dict[str, float]:
     """Headline numbers of a trial: velocity, lateral variance, distance, CoT, failure time."""
+    _check_frame(frame, ["t", "x", "y", "vx", "vy", "yaw", "failed", "trunk_height"])
+    check_real("after_s", after_s, min_value=0.0)
     t = frame["t"].to_numpy()
     out = {
         "mean_vx_mps": mean_forward_velocity(t, frame["vx"], after_s=after_s),

@@ -3,10 +3,16 @@
 Frames are captured at the video rate (``fps``), not at every physics step:
 the trajectory is replayed by setting the logged ``qpos`` at each frame time
 and running forward kinematics. Show the result with
-``mediapy.show_video(frames, fps=fps)``.
+``mediapy.show_video(frames, fps=fps)``. Importing this module points mediapy
+at the ffmpeg binary of ``imageio-ffmpeg`` when no ``ffmpeg`` is on the PATH.
+
+With no GPU, MuJoCo renders in software (EGL on Mesa's llvmpipe): about 0.2 to
+0.5 s per frame on a 2-core machine, whatever the size, so keep videos short.
 """
 
 from __future__ import annotations
+
+import shutil
 
 from go1study._gl import configure_headless_gl
 
@@ -16,10 +22,50 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from go1study._validate import check_int, check_positive  # noqa: E402
+from go1study._validate import check_bool, check_int, check_positive  # noqa: E402
 
 DEFAULT_CAMERA = "follow"
+
+
+def configure_ffmpeg() -> str | None:
+    """Give mediapy an ffmpeg: the one on the PATH, else the binary that ``imageio-ffmpeg`` ships.
+
+    Returns:
+        The ffmpeg path mediapy will use, or None when there is none.
+    """
+    import mediapy
+
+    found = shutil.which("ffmpeg")
+    if found is None:
+        try:
+            import imageio_ffmpeg
+
+            found = imageio_ffmpeg.get_ffmpeg_exe()
+        except (ImportError, RuntimeError):
+            return None
+        mediapy.set_ffmpeg(found)
+    return found
+
+
+configure_ffmpeg()
 _QPOS_COLS = [f"qpos_{i}" for i in range(19)]
+#: Distance (m) between the push arrow's tip and the trunk CoM it points at.
+_ARROW_GAP_M = 0.22
+
+
+def _check_model(model) -> None:
+    if not isinstance(model, mujoco.MjModel):
+        raise TypeError(f"model must be a mujoco.MjModel (go1study.model.make_model(...)), got {type(model).__name__}")
+
+
+def _check_camera(camera, model: mujoco.MjModel) -> None:
+    if isinstance(camera, bool) or not isinstance(camera, (str, int, np.integer)):
+        raise TypeError(f"camera must be a camera name or id, got {camera!r}")
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if isinstance(camera, str) and camera not in names:
+        raise ValueError(f"camera must be one of {names} (or an id in -1..{model.ncam - 1}), got {camera!r}")
+    if not isinstance(camera, str) and not -1 <= int(camera) < model.ncam:
+        raise ValueError(f"camera id must be in -1..{model.ncam - 1} (-1 is the free camera), got {camera!r}")
 
 
 def _check_size(width: int, height: int, model: mujoco.MjModel) -> None:
@@ -50,9 +96,14 @@ def render_trajectory(model: mujoco.MjModel, frame: pd.DataFrame, *, fps: float 
     Returns:
         A list of ``(height, width, 3)`` uint8 frames.
     """
+    _check_model(model)
     fps = check_positive("fps", fps)
     speed = check_positive("speed", speed)
     _check_size(width, height, model)
+    _check_camera(camera, model)
+    check_bool("show_push", show_push)
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(f"frame must be a pandas DataFrame (a runner Trajectory.frame), got {type(frame).__name__}")
     missing = [c for c in ["t", *_QPOS_COLS] if c not in frame.columns]
     if missing:
         raise ValueError(f"frame lacks columns {missing[:3]}...; pass a go1study.runner Trajectory.frame")
@@ -82,19 +133,25 @@ def _add_arrow(scn: mujoco.MjvScene, at: np.ndarray, force: np.ndarray) -> None:
     if scn.ngeom >= scn.maxgeom:
         return
     length = 0.15 + 0.35 * min(1.0, np.linalg.norm(force) / 300.0)
-    tip = at
-    tail = at - length * force / np.linalg.norm(force)
+    unit = force / np.linalg.norm(force)
+    # The arrow points at the CoM but stops short of it: the trunk (0.38 m long) would hide it.
+    tip = at - _ARROW_GAP_M * unit
+    tail = tip - length * unit
     g = scn.geoms[scn.ngeom]
     mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.zeros(9),
                         np.array([1.0, 0.2, 0.1, 1.0], dtype=np.float32))
-    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_ARROW, 0.02, tail, tip)
+    mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_ARROW, 0.025, tail, tip)
     scn.ngeom += 1
 
 
 def render_state(model: mujoco.MjModel, data: mujoco.MjData, *, width: int = 480, height: int = 360,
                  camera: str | int = DEFAULT_CAMERA) -> np.ndarray:
     """One image of the current state of ``data``."""
+    _check_model(model)
+    if not isinstance(data, mujoco.MjData):
+        raise TypeError(f"data must be a mujoco.MjData, got {type(data).__name__}")
     _check_size(width, height, model)
+    _check_camera(camera, model)
     with mujoco.Renderer(model, height=height, width=width) as renderer:
         renderer.update_scene(data, camera=camera, scene_option=_scene_option())
         return renderer.render().copy()

@@ -1,0 +1,18 @@
+"""The benchmark script runs end to end on a tiny budget and ends with the ratio line."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+from go1study import paths
+
+
+def test_bench_env_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_env.py"),
+                          "--steps", "50", "--repeats", "1"], capture_output=True, text=True, timeout=120, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert re.fullmatch(r"ratio env/raw: \d+\.\d\d", lines[-1]), lines[-1]
+    assert any(line.startswith("env steps/s") for line in lines)
+    assert any(line.startswith("raw mj_step") for line in lines)

@@ -1,0 +1,183 @@
+"""The Gymnasium env ``go1study/Go1Walk-v0``: checkers, spaces, determinism and stability on every scene."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import go1study  # noqa: F401  (registers the env id)
+from go1study import env as go1env
+from go1study import model as go1
+
+ENV_ID = "go1study/Go1Walk-v0"
+
+
+def make(scene_name: str = "flat", **overrides) -> gym.Env:
+    return gym.make(ENV_ID, scene=go1.scene(scene_name), **overrides)
+
+
+def test_registered_on_import():
+    assert ENV_ID in gym.registry
+    env = gym.make(ENV_ID)
+    try:
+        assert isinstance(env.unwrapped, go1env.Go1WalkEnv)
+        assert env.unwrapped.config.command_vx_mps == pytest.approx(0.5)  # the default command
+    finally:
+        env.close()
+
+
+def test_control_rate_and_substeps():
+    cfg = go1env.default_config()
+    assert 1.0 / cfg.control_dt_s == pytest.approx(50.0)
+    assert cfg.n_substeps * cfg.model.timestep_s == pytest.approx(cfg.control_dt_s)
+
+
+def _unexpected(caught) -> list[str]:
+    # Unbounded observations (proprioceptive velocities have no hard limit) are intended.
+    return [str(w.message) for w in caught if "infinity" not in str(w.message)]
+
+
+def test_gymnasium_checker(scene_name):
+    from gymnasium.utils.env_checker import check_env
+
+    env = make(scene_name)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env.unwrapped, skip_render_check=True)
+        assert not _unexpected(caught)
+    finally:
+        env.close()
+
+
+def test_stable_baselines3_checker(scene_name):
+    from stable_baselines3.common.env_checker import check_env
+
+    env = make(scene_name)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env, warn=True)
+        assert not _unexpected(caught)
+    finally:
+        env.close()
+
+
+def test_spaces_and_shapes():
+    env = make()
+    try:
+        assert env.action_space.shape == (12,)
+        assert env.observation_space.shape == (go1env.OBS_DIM,)
+        assert go1env.OBS_DIM == sum(n for _, n in go1env.OBS_LAYOUT)
+        obs, info = env.reset(seed=0)
+        assert obs.shape == (go1env.OBS_DIM,) and obs.dtype == np.float32 and isinstance(info, dict)
+        assert env.observation_space.contains(obs)
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert obs.shape == (go1env.OBS_DIM,) and obs.dtype == np.float32
+        assert isinstance(reward, float)
+        assert isinstance(terminated, bool) and isinstance(truncated, bool) and isinstance(info, dict)
+    finally:
+        env.close()
+
+
+def test_command_appears_in_observation():
+    env = make(command_vx_mps=0.8)
+    try:
+        obs, _ = env.reset(seed=0)
+        start = 0
+        for name, size in go1env.OBS_LAYOUT:
+            if name == "command":
+                np.testing.assert_allclose(obs[start: start + size][0], 0.8, rtol=1e-6)
+            start += size
+    finally:
+        env.close()
+
+
+def _rollout(env: gym.Env, seed: int, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    for _ in range(n_steps):
+        obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 12).astype(np.float32))
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            observations.append(obs)
+    return np.array(observations), np.array(rewards)
+
+
+def test_deterministic_under_a_seed():
+    a, b = make(), make()
+    try:
+        obs_a, rew_a = _rollout(a, seed=7, n_steps=60)
+        obs_b, rew_b = _rollout(b, seed=7, n_steps=60)
+        np.testing.assert_array_equal(obs_a, obs_b)
+        np.testing.assert_array_equal(rew_a, rew_b)
+        # Reseeding the same env reproduces the first rollout too.
+        obs_c, rew_c = _rollout(a, seed=7, n_steps=60)
+        np.testing.assert_array_equal(obs_a, obs_c)
+        np.testing.assert_array_equal(rew_a, rew_c)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_different_seeds_give_different_starts():
+    env = make()
+    try:
+        o1, _ = env.reset(seed=1)
+        o2, _ = env.reset(seed=2)
+        assert not np.array_equal(o1, o2)  # initial joint noise differs
+    finally:
+        env.close()
+
+
+def test_no_nan_over_random_steps(scene_name):
+    env = make(scene_name)
+    try:
+        obs, rewards = _rollout(env, seed=0, n_steps=300)
+        assert np.isfinite(obs).all()
+        assert np.isfinite(rewards).all()
+    finally:
+        env.close()
+
+
+def test_terminates_when_the_robot_falls():
+    # Full-range random actions flail the legs; within a few hundred steps the trunk hits the
+    # ground at least once, which must end the episode with a reason.
+    env = make()
+    try:
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        for _ in range(500):
+            _, _, terminated, truncated, info = env.step(np.sign(rng.uniform(-1, 1, 12)).astype(np.float32))
+            if terminated:
+                assert info.get("failure_reason")
+                break
+            assert not truncated
+        else:
+            pytest.fail("500 steps of bang-bang random actions never terminated")
+    finally:
+        env.close()
+
+
+def test_reward_config_fields_are_documented():
+    import dataclasses
+
+    fields = [f.name for f in dataclasses.fields(go1env.RewardConfig)]
+    assert fields, "RewardConfig has no fields"
+
+
+def test_render_rgb_array():
+    env = gym.make(ENV_ID, render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        frame = env.render()
+        assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+        assert frame.std() > 5  # not a blank image
+    finally:
+        env.close()

@@ -1,0 +1,62 @@
+# The study's two commands are `make study` and `make test`; both build .venv on first use.
+#
+#   make venv    create .venv and install the pinned dependencies (torch first)
+#   make test    the test suite and every notebook in fast mode (GO1STUDY_FAST=1)
+#   make study   every notebook in full mode, in order; executed copies go to outputs/notebooks/
+#   make bench   env steps/s through Gymnasium against raw mj_step
+#
+# `make study FAST=1` runs the whole study in fast mode (a smoke run of the full pipeline).
+
+SHELL := /bin/bash
+.SHELLFLAGS := -euo pipefail -c
+.DEFAULT_GOAL := test
+
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# The torch pin lives in pyproject.toml only; it is installed on its own, first, so that
+# the rest of the dependencies resolve against that build.
+TORCH := $(shell sed -n 's/^[[:space:]]*"\(torch==[^"]*\)".*/\1/p' pyproject.toml)
+
+NOTEBOOK_SRC := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+NOTEBOOKS := $(NOTEBOOK_SRC:.py=.ipynb)
+STUDY_OUT := outputs/notebooks
+FAST ?=
+
+.PHONY: venv test study bench notebooks clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -n "$(TORCH)" || { echo "no torch==VERSION pin found in pyproject.toml" >&2; exit 1; }
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install "$(TORCH)"
+	$(PY) -m pip install -e '.[tune]'
+	touch $@
+
+# The jupytext py:percent files are the source; the .ipynb files are built (and ignored by git).
+notebooks/%.ipynb: notebooks/%.py $(STAMP)
+	$(VENV)/bin/jupytext --quiet --to ipynb --output $@ $<
+
+notebooks: $(NOTEBOOKS)
+
+test: $(STAMP) $(NOTEBOOKS)
+	GO1STUDY_FAST=1 $(PY) -m pytest -q tests --nbmake --nbmake-timeout=600 $(NOTEBOOKS)
+
+# Each notebook runs with notebooks/ as its working directory, as under nbmake; the executed
+# copy is written to outputs/notebooks/ (the output path is relative to the notebook's folder).
+study: $(STAMP) $(NOTEBOOKS)
+	mkdir -p $(STUDY_OUT)
+	@for nb in $(NOTEBOOKS); do \
+	  start=$$(date +%s); echo "== $$nb: started $$(date +%H:%M:%S)"; \
+	  GO1STUDY_FAST=$(FAST) $(VENV)/bin/jupyter-execute --output='../$(STUDY_OUT)/{notebook_name}' $$nb; \
+	  echo "== $$nb: done in $$(( $$(date +%s) - start )) s"; \
+	done
+	@echo "executed notebooks are in $(STUDY_OUT)/"
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_env.py
+
+clean:
+	rm -rf notebooks/*.ipynb $(STUDY_OUT) .pytest_cache

@@ -18,7 +18,7 @@
 # the three scenes every experiment runs on (`flat`, `slippery`, `uneven`); and what the robot
 # does when it simply holds its home pose.
 #
-# **How long it takes.** About 1 minute on a 2-core machine without a GPU (almost all of it
+# **How long it takes.** About 1.5 minutes on a 2-core machine without a GPU (almost all of it
 # software rendering of the video); a few seconds in fast mode (`GO1STUDY_FAST=1`).
 
 # %% tags=["parameters"]

@@ -19,7 +19,7 @@
 # scenario)`, that applies pushes, logs a tidy DataFrame and flags failures. We push a standing
 # robot and watch its centre of mass react.
 #
-# **How long it takes.** About 1 minute on a 2-core machine without a GPU (mostly the video);
+# **How long it takes.** About 2 minutes on a 2-core machine without a GPU (mostly the video);
 # a few seconds in fast mode (`GO1STUDY_FAST=1`).
 
 # %% tags=["parameters"]

@@ -121,6 +121,14 @@ def _lateral(b: RolloutBatch) -> np.ndarray:
     return b.sensor("com_pos")[..., 1:2] - b.params.lateral_target_m
 
 
+def _knee_clearance(b: RolloutBatch) -> np.ndarray:
+    # Zero while every knee is at least knee_clearance_m above the lowest foot, growing as it
+    # drops below: knee and shank strikes are the usual way a sampled plan falls.
+    knees = np.stack([b.sensor(f"knee_pos_{leg}")[..., 2] for leg in go1.LEGS], axis=-1)
+    ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
+    return np.maximum(b.params.knee_clearance_m - (knees - ground), 0.0)
+
+
 def _control(b: RolloutBatch) -> np.ndarray:
     return b.ctrl - go1.HOME_JOINTS
 
@@ -138,6 +146,7 @@ RESIDUALS = {
                                         "minus the goal (2, m/s): the authors' term"),
     "heading": (_heading, "trunk x-axis minus world x, horizontal (2)"),
     "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
+    "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
 }
 
@@ -186,6 +195,8 @@ class CostParams:
     """Peak foot clearance of the schedule (m)."""
     lateral_target_m: float = 0.0
     """Lateral position the ``lateral`` residual holds (m)."""
+    knee_clearance_m: float = 0.08
+    """Knee height above the ground below which ``knee_clearance`` costs (m)."""
 
 
 @dataclass(frozen=True)
@@ -258,13 +269,14 @@ def walking() -> Cost:
     """A walking cost in the spirit of MJPC's quadruped task, with a 2 Hz trot schedule."""
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),
-        CostTerm("height", 30.0, "quadratic"),
+        CostTerm("height", 300.0, "quadratic"),
         CostTerm("gait", 50.0, "quadratic"),
         CostTerm("balance", 0.5, "quadratic"),
         CostTerm("effort", 0.03, "quadratic"),
         CostTerm("posture", 0.05, "quadratic"),
         CostTerm("velocity", 2.0, "smooth_abs", 0.1),
         CostTerm("heading", 1.0, "quadratic"),
+        CostTerm("knee_clearance", 1000.0, "quadratic"),
     ))
 
 

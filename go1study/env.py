@@ -2,8 +2,13 @@
 
 Control runs at ``1 / control_dt_s`` (50 Hz by default). Each control step sets
 12 joint position targets, ``home + action_scale_rad * clip(action, -1, 1)``,
-and advances the physics with one ``mujoco.mj_step(model, data, nstep)`` call,
-with no Python loop over substeps.
+and advances the physics with ``mj_step2`` (finishing the substep whose
+positions were computed last time), one ``mujoco.mj_step(model, data, nstep - 1)``
+call and ``mj_step1``, with no Python loop over substeps. The trailing
+``mj_step1`` brings contacts and sensors up to the present state, so the
+observation, reward and failure check see the state that was just reached
+(a bare ``mj_step`` leaves them one substep behind). The runner steps the
+same way, so a policy sees the same numbers in both.
 
 The observation is proprioception plus the command (52 numbers, see
 :data:`OBS_LAYOUT`). The reward is a weighted sum of the terms in
@@ -46,13 +51,13 @@ OBS_DIM = sum(n for _, n in OBS_LAYOUT)
 class RewardConfig:
     """Weights of the reward terms (0 disables a term). The total is clipped at >= 0."""
 
-    tracking_lin_vel: float = 1.5
+    tracking_lin_vel: float = 2.0
     """exp(-|v_xy - v_cmd|^2 / tracking_sigma): world-frame CoM velocity against the command."""
     tracking_sigma: float = 0.1
     """Width (m²/s²) of the velocity tracking kernel."""
-    tracking_yaw_rate: float = 0.5
+    tracking_yaw_rate: float = 1.0
     """exp(-(w_z - w_cmd)^2 / 0.25)."""
-    heading: float = -1.0
+    heading: float = -2.0
     """yaw^2: keeps the walk pointed along +x."""
     lin_vel_z: float = -1.0
     """v_z^2 of the trunk."""
@@ -118,14 +123,16 @@ class EnvConfig:
     """Control period (s): 50 Hz; must be a multiple of the physics step."""
     command_vx_mps: float = 0.5
     """Commanded forward velocity along world +x (m/s)."""
-    action_scale_rad: float = 0.3
+    action_scale_rad: float = 0.4
     """Joint target offset per unit action (rad)."""
     episode_s: float = 20.0
     """Episode length before truncation (s)."""
     init_joint_noise_rad: float = 0.05
     """Uniform noise on the initial joint angles (rad)."""
     reward: RewardConfig = field(default_factory=RewardConfig)
+    """Weights of the reward terms."""
     push: PushConfig = field(default_factory=PushConfig)
+    """Random pushes during training (off by default)."""
 
     def __post_init__(self):
         if not isinstance(self.scene, go1.SceneConfig):
@@ -190,7 +197,7 @@ class Observer:
 
 
 _HOME32 = go1.HOME_JOINTS.astype(np.float32)
-_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+_INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
 class Go1WalkEnv(gym.Env):
@@ -227,7 +234,9 @@ class Go1WalkEnv(gym.Env):
         self._uneven = config.scene.name == "uneven"
         self._nstep = config.n_substeps
         self._action_scale = config.action_scale_rad
-        self._home_height = None
+        # Reference trunk height above the feet: the noise-free home pose.
+        go1.reset_to_home(self.model, self.data)
+        self._home_height = self._trunk_height_above_feet()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(12,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self._command = np.array([config.command_vx_mps, 0.0, 0.0])
@@ -259,8 +268,6 @@ class Go1WalkEnv(gym.Env):
             d.qpos[self.layout.joint_qpos] += self.np_random.uniform(-noise, noise, 12)
         d.ctrl[:] = go1.HOME_JOINTS
         mujoco.mj_forward(m, d)
-        if self._home_height is None:
-            self._home_height = self._trunk_height_above_feet()
         self._last_action = np.zeros(12)
         self._steps = 0
         d.xfrc_applied[:] = 0.0
@@ -293,11 +300,16 @@ class Go1WalkEnv(gym.Env):
         d.ctrl[:] = go1.HOME_JOINTS + self._action_scale * action
         if cfg.push.enabled:
             self._apply_random_push()
-        mujoco.mj_step(m, d, nstep=self._nstep)
+        mujoco.mj_step2(m, d)
+        if self._nstep > 1:
+            mujoco.mj_step(m, d, nstep=self._nstep - 1)
+        mujoco.mj_step1(m, d)
         self._steps += 1
 
         info = {}
-        diverged = d.warning[_BADQACC].number > 0 or not math.isfinite(d.qpos[2] + d.qvel.sum())
+        w = d.warning
+        diverged = (w[_INSTABILITY[0]].number + w[_INSTABILITY[1]].number + w[_INSTABILITY[2]].number > 0
+                    or not math.isfinite(d.qpos[2] + d.qvel.sum()))
         if diverged:
             info["failure_reason"] = "diverged"
             obs = np.nan_to_num(self._obs(), nan=0.0, posinf=0.0, neginf=0.0)

@@ -219,6 +219,8 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
         add(f"foot_pos_{leg}", S.mjSENS_FRAMEPOS, O.mjOBJ_GEOM, leg)
     for leg in LEGS:
         add(f"foot_vel_{leg}", S.mjSENS_FRAMELINVEL, O.mjOBJ_GEOM, leg)
+    for leg in LEGS:
+        add(f"knee_pos_{leg}", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, f"{leg}_calf")
 
 
 def _add_ground(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:

@@ -91,7 +91,10 @@ class Scenario:
     command_vx_mps: float = 0.5
     """Commanded forward velocity along world +x (m/s)."""
     seed: int = 0
-    """Seed handed to the controller (and recorded)."""
+    """Seed of the initial joint perturbation, handed to the controller too (and recorded)."""
+    init_joint_noise_rad: float = 0.02
+    """Uniform perturbation of the initial joint angles (rad), drawn from ``seed``: the same
+    start for every controller given a seed, a different one for each seed."""
     pushes: tuple[Push, ...] = ()
     """Pushes applied during the trial; each must end before ``duration_s``, and its start and
     duration must be multiples of the physics step (forces act per step)."""
@@ -113,6 +116,7 @@ class Scenario:
         check_positive("Scenario.duration_s", self.duration_s)
         check_real("Scenario.command_vx_mps", self.command_vx_mps, min_value=-2.0, max_value=2.0)
         check_int("Scenario.seed", self.seed, min_value=0)
+        check_real("Scenario.init_joint_noise_rad", self.init_joint_noise_rad, min_value=0.0, max_value=0.3)
         check_positive("Scenario.log_dt_s", self.log_dt_s)
         if not isinstance(self.stop_on_failure, bool):
             raise TypeError(f"Scenario.stop_on_failure must be a bool, got {self.stop_on_failure!r}")
@@ -299,6 +303,10 @@ def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory
     data = mujoco.MjData(model)
     layout = go1.Layout(model)
     go1.reset_to_home(model, data)
+    if scenario.init_joint_noise_rad > 0:
+        rng = np.random.default_rng(scenario.seed)
+        data.qpos[layout.joint_qpos] += rng.uniform(-1, 1, len(layout.joint_qpos)) * scenario.init_joint_noise_rad
+        mujoco.mj_forward(model, data)
     data.ctrl[:] = go1.HOME_JOINTS
 
     push_windows = [(int(round(p.start_s / dt)), int(round(p.end_s / dt)), np.array(p.force_n))

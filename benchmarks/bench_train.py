@@ -1,0 +1,96 @@
+"""PPO training env steps per second against raw steps of the same vectorized env, in one run.
+
+The raw loop steps the vectorized env that training uses (``rl.tuned()`` by
+default: 16 Go1 envs in one ``DummyVecEnv`` behind ``VecNormalize``) with
+uniformly random actions and no learning; it runs once before and once after
+training and the mean is reported, so that a background load slows both
+alike. Training is ``go1study.rl.train`` for ``--timesteps`` steps (its
+``meta.json`` records steps/s over ``model.learn``), into a temporary folder.
+The last line is the ratio training/raw: the share of training time that is
+simulation rather than learning.
+
+    python benchmarks/bench_train.py [--timesteps 50000] [--raw-steps 16000] [--preset tuned]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import tempfile
+import time
+
+import mujoco
+import numpy as np
+import stable_baselines3
+import torch
+
+import go1study
+from go1study import rl
+
+
+def raw_steps_per_s(cfg: rl.PPOConfig, n_env_steps: int, seed: int) -> float:
+    """Env steps/s of the training vec env under random actions (all envs together)."""
+    venv = rl._make_vec_env(cfg)  # the very vec env rl.train builds
+    try:
+        venv.seed(seed)
+        venv.reset()
+        rng = np.random.default_rng(seed)
+        n = venv.num_envs
+        calls = max(1, n_env_steps // n)
+        actions = rng.uniform(-1.0, 1.0, (calls, n, 12)).astype(np.float32)
+        for a in actions[: min(10, calls)]:  # warm-up
+            venv.step(a)
+        t0 = time.perf_counter()
+        for a in actions:
+            venv.step(a)  # auto-resets finished envs, as during training
+        return calls * n / (time.perf_counter() - t0)
+    finally:
+        venv.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--timesteps", type=int, default=50_000, help="PPO training steps (all envs together)")
+    parser.add_argument("--raw-steps", type=int, default=16_000, help="env steps of each raw block")
+    parser.add_argument("--preset", choices=sorted(rl.PRESETS), default="tuned")
+    parser.add_argument("--n-envs", type=int, default=None, help="override the preset's number of envs")
+    parser.add_argument("--n-steps", type=int, default=None, help="override the preset's rollout length per env")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    if args.timesteps < 1 or args.raw_steps < 1:
+        parser.error(f"--timesteps and --raw-steps must be >= 1, got {args.timesteps} and {args.raw_steps}")
+
+    cfg = rl.PRESETS[args.preset]()
+    overrides = {"total_timesteps": args.timesteps, "seed": args.seed}
+    if args.n_envs is not None:
+        overrides["n_envs"] = args.n_envs
+    if args.n_steps is not None:
+        overrides["n_steps"] = args.n_steps
+    cfg = dataclasses.replace(cfg, **overrides)
+    if cfg.batch_size > cfg.n_steps * cfg.n_envs:
+        cfg = dataclasses.replace(cfg, batch_size=cfg.n_steps * cfg.n_envs)
+    torch.set_num_threads(cfg.torch_threads)
+
+    raw_before = raw_steps_per_s(cfg, args.raw_steps, args.seed)
+    with tempfile.TemporaryDirectory(prefix="bench_train_") as tmp:
+        out = rl.train(cfg, tmp, progress=False)
+        meta = json.loads((out / "meta.json").read_text())
+    raw_after = raw_steps_per_s(cfg, args.raw_steps, args.seed)
+    raw = 0.5 * (raw_before + raw_after)
+    train = float(meta["steps_per_s"])
+
+    print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, sb3 {stable_baselines3.__version__}, "
+          f"torch {torch.__version__} ({cfg.torch_threads} thread), python {platform.python_version()}")
+    print(f"preset {args.preset}: {cfg.n_envs} envs ({cfg.vec_env}), n_steps {cfg.n_steps}, batch {cfg.batch_size}, "
+          f"{cfg.n_epochs} epochs, net {list(cfg.net_arch)}, obs norm {cfg.normalize_obs}")
+    print(f"raw vec-env steps/s (random actions, no learning): {raw:,.0f}  "
+          f"(before training {raw_before:,.0f}, after {raw_after:,.0f}; {args.raw_steps} steps each)")
+    print(f"PPO training env steps/s (rl.train, {meta['total_timesteps']} steps in {meta['wall_time_s']:.1f} s): "
+          f"{train:,.0f}")
+    print(f"ratio train/raw: {train / raw:.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,250 @@
+"""Planning costs: residual shapes and values by hand, norms by hand, Cost evaluation and editing, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pytest
+
+from go1study import costs
+from go1study import model as go1
+from go1study import planner as plannerlib
+
+N, H = 2, 3
+#: Residual dimension of each term (what RESIDUALS' descriptions promise).
+DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "effort": 12, "posture": 12, "velocity": 2,
+        "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "control": 12}
+
+
+@pytest.fixture(scope="module")
+def layout():
+    return go1.Layout(go1.make_model("flat"))
+
+
+def make_batch(layout, **sensors) -> costs.RolloutBatch:
+    """A synthetic batch of N candidates × H steps: a level trunk standing still at home, then ``sensors``.
+
+    Keyword arguments set a sensor's value (broadcast over candidates and steps).
+    """
+    m = layout.model
+    qpos = np.zeros((N, H, m.nq))
+    qpos[..., 2] = 0.3
+    qpos[..., 3] = 1.0
+    qpos[..., 7:19] = go1.HOME_JOINTS
+    sd = np.zeros((N, H, m.nsensordata))
+    defaults = {"trunk_zaxis": (0, 0, 1), "trunk_xaxis": (1, 0, 0), "com_pos": (0, 0, 0.3),
+                **{f"foot_pos_{leg}": (0, 0, 0.05) for leg in go1.LEGS},
+                **{f"knee_pos_{leg}": (0, 0, 0.2) for leg in go1.LEGS}}
+    for name, value in {**defaults, **sensors}.items():
+        sd[..., layout.sensor(name)] = value
+    mc = go1.ModelConfig()
+    return costs.RolloutBatch(time=np.zeros((N, H)), qpos=qpos, qvel=np.zeros((N, H, m.nv)),
+                              ctrl=np.broadcast_to(go1.HOME_JOINTS, (N, H, 12)).copy(), sensordata=sd, layout=layout,
+                              params=costs.CostParams(), kp=mc.kp, kv=mc.kv, torque_limits=mc.torque_limits())
+
+
+def residual(name, batch):
+    return costs.RESIDUALS[name][0](batch)
+
+
+def test_every_residual_is_documented_with_its_dimension():
+    assert set(costs.RESIDUALS) == set(DIMS)
+    for name, (_, doc) in costs.RESIDUALS.items():
+        assert f"({DIMS[name]}" in doc, (name, doc)
+
+
+@pytest.fixture(scope="module")
+def real_batch():
+    """A batch from a real planner rollout (tiny: 3 candidates × 4 steps)."""
+    cfg = plannerlib.PlannerConfig(n_samples=3, horizon_s=0.04, nthread=1)
+    ps = plannerlib.PredictiveSampler(cfg, go1.scene("flat"), seed=0)
+    m = go1.make_model("flat")
+    data = mujoco.MjData(m)
+    go1.reset_to_home(m, data)
+    ps.plan(data)
+    s, nq = ps.state_out, ps.model.nq
+    batch = costs.RolloutBatch(time=s[..., 0], qpos=s[..., 1:1 + nq], qvel=s[..., 1 + nq:], ctrl=ps.ctrl,
+                               sensordata=ps.sens_out, layout=ps.layout, params=costs.CostParams(),
+                               kp=ps.model_cfg.kp, kv=ps.model_cfg.kv, torque_limits=ps.model_cfg.torque_limits())
+    ps.close()
+    return batch
+
+
+@pytest.mark.parametrize("name", sorted(DIMS))
+def test_residual_shape_on_a_real_rollout(name, real_batch):
+    r = residual(name, real_batch)
+    assert r.shape == (3, 4, DIMS[name])
+    assert np.isfinite(r).all()
+
+
+@pytest.mark.parametrize("name", sorted(DIMS))
+def test_residual_shape_on_a_synthetic_batch(name, layout):
+    assert residual(name, make_batch(layout)).shape == (N, H, DIMS[name])
+
+
+def test_standing_level_at_home_costs_nothing_where_it_should(layout):
+    b = make_batch(layout)
+    for name in ("upright", "height", "posture", "heading", "lateral", "knee_clearance", "control", "effort"):
+        np.testing.assert_allclose(residual(name, b), 0.0, atol=1e-12, err_msg=name)
+
+
+def test_residual_values_by_hand(layout):
+    b = make_batch(layout, trunk_zaxis=(0.6, 0.0, 0.8), trunk_xaxis=(0.8, 0.6, 0.0), com_vel=(0.7, 0.2, 0.0),
+                   com_pos=(0.0, 0.1, 0.3), trunk_vel_local=(0.4, 0.0, 0.0),
+                   **{f"foot_vel_{leg}": (0.3, 0.0, 0.0) for leg in go1.LEGS})
+    np.testing.assert_allclose(residual("upright", b)[0, 0], [0.6, 0.0, -0.2])
+    np.testing.assert_allclose(residual("heading", b)[0, 0], [-0.2, 0.6])
+    np.testing.assert_allclose(residual("velocity", b)[0, 0], [0.2, 0.2])  # goal 0.5
+    np.testing.assert_allclose(residual("velocity_paper", b)[0, 0], [-0.1, -0.2])
+    np.testing.assert_allclose(residual("lateral", b)[0, 0], [0.1])
+    # Height: trunk 0.3 m, feet at 0.05 m, target 0.25 m above the feet.
+    np.testing.assert_allclose(residual("height", b), 0.0, atol=1e-12)
+    # Gait at t = 0: phase 0, every reference is 0, so the residual is the foot clearance.
+    np.testing.assert_allclose(residual("gait", b)[0, 0], 0.05 - go1.FOOT_RADIUS_M)
+    # Capture point: com xy + v xy · sqrt(h / g), h = CoM height above the mean foot height.
+    expected = np.array([0.0, 0.1]) + np.array([0.7, 0.2]) * np.sqrt(0.25 / costs.GRAVITY)
+    np.testing.assert_allclose(residual("balance", b)[0, 0], expected)
+
+
+def test_effort_and_control_by_hand(layout):
+    b = make_batch(layout)
+    b.ctrl[...] = go1.HOME_JOINTS + 0.1
+    b.qvel[..., 6:18] = 2.0
+    tau = 50.0 * 0.1 - 1.0 * 2.0  # kp (target − q) − kv q̇
+    np.testing.assert_allclose(residual("effort", b)[0, 0], tau / go1.ModelConfig().torque_limits())
+    np.testing.assert_allclose(residual("control", b), 0.1)
+    b.ctrl[...] = go1.HOME_JOINTS + 10.0  # far beyond the limit: clipped to ±1
+    np.testing.assert_allclose(residual("effort", b), 1.0)
+
+
+def test_knee_clearance_grows_as_a_knee_drops(layout):
+    b = make_batch(layout, knee_pos_FL=(0, 0, 0.05), knee_pos_FR=(0, 0, 0.2))
+    ground = 0.05 - go1.FOOT_RADIUS_M
+    r = residual("knee_clearance", b)[0, 0]
+    np.testing.assert_allclose(r, [0.08 - (0.05 - ground), 0.0, 0.0, 0.0])
+
+
+def test_height_uses_the_target(layout):
+    b = make_batch(layout)
+    b.params = costs.CostParams(height_m=0.2)
+    np.testing.assert_allclose(residual("height", b), 0.05)
+
+
+# --------------------------------------------------------------------------------------
+# Norms
+# --------------------------------------------------------------------------------------
+R = np.array([[3.0, 4.0], [0.0, 0.0], [-1.0, 0.0]])
+
+
+def test_quadratic_norm_by_hand():
+    np.testing.assert_allclose(costs.apply_norm(R, "quadratic", 0.1), [12.5, 0.0, 0.5])
+
+
+def test_smooth_abs_norm_by_hand():
+    p = 0.5
+    expected = [np.sqrt(9 + p * p) - p + np.sqrt(16 + p * p) - p, 0.0, np.sqrt(1 + p * p) - p]
+    np.testing.assert_allclose(costs.apply_norm(R, "smooth_abs", p), expected)
+
+
+def test_l2_norm_by_hand():
+    p = 0.5
+    np.testing.assert_allclose(costs.apply_norm(R, "l2", p), [np.sqrt(25 + p * p) - p, 0.0, np.sqrt(1 + p * p) - p])
+
+
+def test_smooth_abs_is_quadratic_near_zero_and_linear_far_away():
+    r = np.array([[1e-3], [100.0]])
+    out = costs.apply_norm(r, "smooth_abs", 0.1)
+    assert out[0] == pytest.approx(1e-6 / (2 * 0.1), rel=1e-3)
+    assert out[1] == pytest.approx(100.0 - 0.1, rel=1e-4)
+
+
+def test_unknown_norm_is_rejected():
+    with pytest.raises(ValueError, match="norm"):
+        costs.apply_norm(R, "huber", 0.1)
+
+
+# --------------------------------------------------------------------------------------
+# Cost
+# --------------------------------------------------------------------------------------
+def test_evaluate_is_the_weighted_sum_over_terms_and_steps(layout):
+    b = make_batch(layout, trunk_zaxis=(0.6, 0.0, 0.8), com_vel=(0.7, 0.2, 0.0))
+    cost = costs.Cost(terms=(costs.CostTerm("upright", 2.0), costs.CostTerm("velocity", 3.0, "l2", 0.1)))
+    per_step = 2.0 * 0.5 * (0.36 + 0.04) + 3.0 * (np.sqrt(0.08 + 0.01) - 0.1)
+    np.testing.assert_allclose(cost.evaluate(b), H * per_step)
+    assert cost.evaluate(b).shape == (N,)
+    # The breakdown adds up to the total.
+    bd = cost.breakdown(b)
+    assert set(bd.columns) == {"candidate", "term", "cost"}
+    np.testing.assert_allclose(bd.groupby("candidate")["cost"].sum().to_numpy(), cost.evaluate(b))
+
+
+def test_with_weight_changes_one_term_or_adds_a_quadratic_one(layout):
+    cost = costs.walking()
+    heavier = cost.with_weight("gait", 1.0)
+    assert dict((t.residual, t.weight) for t in heavier.terms)["gait"] == 1.0
+    assert cost.terms == costs.walking().terms  # frozen: the original is unchanged
+    added = cost.with_weight("lateral", 5.0)
+    assert added.terms[-1] == costs.CostTerm("lateral", 5.0, "quadratic")
+    b = make_batch(layout, com_pos=(0.0, 0.2, 0.3))
+    np.testing.assert_allclose(added.evaluate(b) - cost.evaluate(b), H * 5.0 * 0.5 * 0.04)
+    off = cost.with_weight("velocity", 0.0)
+    assert np.all(off.evaluate(b) <= cost.evaluate(b))
+
+
+def test_with_params_sets_targets():
+    cost = costs.walking().with_params(goal_vx_mps=0.8)
+    assert cost.params.goal_vx_mps == 0.8 and cost.params.height_m == costs.CostParams().height_m
+
+
+@pytest.mark.parametrize("preset", sorted(costs.COSTS))
+def test_preset_tables(preset):
+    cost = costs.COSTS[preset]()
+    table = cost.table()
+    assert isinstance(table, pd.DataFrame)
+    assert list(table.columns) == ["term", "weight", "norm", "norm_param", "residual"]
+    assert list(table["term"]) == [t.residual for t in cost.terms]
+    assert cost.name == preset
+
+
+def test_paper_task_is_the_authors_cost():
+    weights = {t.residual: (t.weight, t.norm) for t in costs.paper_task().terms}
+    assert weights == {"upright": (3.0, "quadratic"), "velocity_paper": (1.0, "smooth_abs"),
+                       "heading": (1.0, "quadratic"), "control": (0.2, "quadratic")}
+
+
+def test_walking_cost_has_the_mjpc_quadruped_terms():
+    names = {t.residual for t in costs.walking().terms}
+    assert {"upright", "height", "gait", "balance", "effort", "posture", "velocity", "heading"} <= names
+
+
+BAD_TERMS = {
+    "unknown residual": (dict(residual="speed", weight=1.0), ValueError, "CostTerm.residual"),
+    "negative weight": (dict(residual="upright", weight=-1.0), ValueError, "CostTerm.weight"),
+    "weight not a number": (dict(residual="upright", weight="1"), TypeError, "CostTerm.weight"),
+    "nan weight": (dict(residual="upright", weight=float("nan")), ValueError, "CostTerm.weight"),
+    "unknown norm": (dict(residual="upright", weight=1.0, norm="huber"), ValueError, "CostTerm.norm"),
+    "zero norm param": (dict(residual="upright", weight=1.0, norm="l2", norm_param=0.0), ValueError,
+                        "CostTerm.norm_param"),
+}
+
+
+@pytest.mark.parametrize("kwargs, error, name", BAD_TERMS.values(), ids=BAD_TERMS.keys())
+def test_bad_cost_term_names_the_field(kwargs, error, name):
+    with pytest.raises(error, match=name.replace(".", r"\.")):
+        costs.CostTerm(**kwargs)
+
+
+def test_bad_costs_are_rejected():
+    with pytest.raises(TypeError, match="Cost.terms"):
+        costs.Cost(terms=())
+    with pytest.raises(TypeError, match="Cost.terms"):
+        costs.Cost(terms=("upright",))
+    with pytest.raises(ValueError, match="twice"):
+        costs.Cost(terms=(costs.CostTerm("upright", 1.0), costs.CostTerm("upright", 2.0)))
+    with pytest.raises(ValueError, match="residual"):
+        costs.walking().with_weight("speed", 1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        costs.walking().name = "x"

@@ -1,0 +1,253 @@
+"""Predictive sampling: splines, the nominal candidate, noise limits, determinism, the runner adapter."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from go1study import model as go1
+from go1study import paths, runner
+from go1study import planner as plannerlib
+
+#: A planner small enough for unit tests: a handful of candidates over a short horizon, one thread.
+TINY = plannerlib.PlannerConfig(n_samples=4, horizon_s=0.05, n_knots=3, replan_period_s=0.02, control_dt_s=0.01,
+                                nthread=1)
+
+
+@pytest.fixture(scope="module")
+def home_state():
+    """A real-model simulation at the home pose, stepped a little so contacts are live."""
+    model = go1.make_model("flat")
+    data = mujoco.MjData(model)
+    go1.reset_to_home(model, data)
+    data.ctrl[:] = go1.HOME_JOINTS
+    mujoco.mj_step(model, data, nstep=5)
+    return model, data
+
+
+def sampler(cfg=TINY, seed=0):
+    return plannerlib.PredictiveSampler(cfg, go1.scene("flat"), seed=seed)
+
+
+# --------------------------------------------------------------------------------------
+# Splines
+# --------------------------------------------------------------------------------------
+KNOT_T = np.array([0.0, 0.1, 0.3, 0.4])
+QUERY_T = np.linspace(0.0, 0.4, 41)
+
+
+@pytest.mark.parametrize("kind", plannerlib.INTERPOLATIONS)
+def test_every_spline_passes_through_its_knots(kind):
+    values = np.array([[1.0, -2.0], [3.0, 0.5], [-1.0, 4.0], [2.0, 2.0]])
+    np.testing.assert_allclose(plannerlib.interpolate(KNOT_T, values, KNOT_T, kind), values, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["linear", "cubic"])
+def test_linear_and_cubic_reproduce_a_linear_function(kind):
+    # Finite-difference slopes of a line are exact, so the Hermite cubic is the line itself.
+    values = (2.0 - 3.0 * KNOT_T)[:, None]
+    out = plannerlib.interpolate(KNOT_T, values, QUERY_T, kind)
+    np.testing.assert_allclose(out[:, 0], 2.0 - 3.0 * QUERY_T, atol=1e-12)
+
+
+def test_linear_interpolates_between_knots_by_hand():
+    values = np.array([0.0, 1.0, 5.0, 5.0])
+    out = plannerlib.interpolate(KNOT_T, values, np.array([0.05, 0.2, 0.35]), "linear")
+    np.testing.assert_allclose(out, [0.5, 3.0, 5.0])
+
+
+def test_zero_order_holds_the_previous_knot():
+    values = np.array([1.0, 2.0, 3.0, 4.0])
+    out = plannerlib.interpolate(KNOT_T, values, np.array([0.0, 0.05, 0.0999, 0.1, 0.25, 0.39, 0.4]), "zero")
+    np.testing.assert_allclose(out, [1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0])
+
+
+@pytest.mark.parametrize("kind", plannerlib.INTERPOLATIONS)
+def test_outside_the_knots_the_end_values_are_held(kind):
+    values = np.array([1.0, 2.0, 0.0, 4.0])
+    out = plannerlib.interpolate(KNOT_T, values, np.array([-1.0, 9.0]), kind)
+    np.testing.assert_allclose(out, [1.0, 4.0])
+
+
+@pytest.mark.parametrize("kind", plannerlib.INTERPOLATIONS)
+def test_interpolation_matrix_matches_interpolate(kind):
+    rng = np.random.default_rng(0)
+    values = rng.normal(size=(len(KNOT_T), 12))
+    W = plannerlib.interpolation_matrix(KNOT_T, QUERY_T, kind)
+    assert W.shape == (len(QUERY_T), len(KNOT_T))
+    np.testing.assert_allclose(W @ values, plannerlib.interpolate(KNOT_T, values, QUERY_T, kind), atol=1e-12)
+    # A spline of a constant is that constant: every row sums to one.
+    np.testing.assert_allclose(W.sum(axis=1), 1.0, atol=1e-12)
+
+
+def test_single_knot_is_a_constant():
+    out = plannerlib.interpolate(np.array([0.0]), np.array([[1.0, 2.0]]), QUERY_T, "cubic")
+    np.testing.assert_allclose(out, np.tile([1.0, 2.0], (len(QUERY_T), 1)))
+
+
+def test_unknown_interpolation_is_rejected():
+    with pytest.raises(ValueError, match="kind"):
+        plannerlib.interpolate(KNOT_T, KNOT_T, QUERY_T, "quintic")
+
+
+# --------------------------------------------------------------------------------------
+# The planner
+# --------------------------------------------------------------------------------------
+def test_planner_buffers_have_the_configured_shapes():
+    ps = sampler()
+    try:
+        assert (ps.N, ps.H, ps.K) == (4, 5, 3)
+        assert ps.ctrl.shape == (4, 5, 12)
+        assert ps.W.shape == (5, 3)
+        np.testing.assert_allclose(ps.sigma, 0.1 * 0.5 * (ps.hi - ps.lo))
+    finally:
+        ps.close()
+
+
+def test_with_one_sample_the_plan_is_the_previous_plan_resampled(home_state):
+    # n_samples=1 leaves only candidate 0: the new plan must be the old one evaluated at the new time.
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=1))
+    try:
+        t_prev = float(data.time) - 0.02
+        old = go1.HOME_JOINTS + np.array([[0.1], [-0.2], [0.05]]) * np.linspace(0.5, 1.0, 12)
+        ps.plan_t0, ps.plan_knots = t_prev, old.copy()
+        ps.plan(data)
+        expected = plannerlib.interpolate(t_prev + ps.knot_offsets, old, data.time + ps.knot_offsets, "cubic")
+        np.testing.assert_allclose(ps.plan_knots, expected, atol=1e-12)
+        assert ps.plan_t0 == data.time
+    finally:
+        ps.close()
+
+
+def test_candidate_zero_is_the_nominal_and_the_plan_never_gets_worse(home_state):
+    _, data = home_state
+    ps = sampler()
+    try:
+        ps.plan(data)
+        first = ps.plan_knots.copy()
+        ps.plan(data)  # same time: the resampled previous best is the previous best itself
+        cand = ps.rollout_candidates()
+        np.testing.assert_allclose(cand["knots"][0], first, atol=1e-12)
+        assert ps.best_cost <= cand["costs"][0] + 1e-12
+        assert ps.best_cost == pytest.approx(cand["costs"].min())
+        assert cand["ctrl"].shape == (4, 5, 12) and cand["time"].shape == (4, 5)
+    finally:
+        ps.close()
+
+
+def test_noise_is_clamped_to_the_control_range(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=16, exploration=2.0))
+    try:
+        ps.plan(data)
+        knots = ps.rollout_candidates()["knots"]
+        assert np.all(knots >= ps.lo - 1e-12) and np.all(knots <= ps.hi + 1e-12)
+        # With a std as wide as the range, some knots must sit on a limit.
+        assert np.isclose(knots, ps.lo).any() or np.isclose(knots, ps.hi).any()
+    finally:
+        ps.close()
+
+
+def test_same_seed_same_plan_other_seed_other_plan(home_state):
+    _, data = home_state
+    plans = []
+    for seed in (3, 3, 4):
+        ps = sampler(seed=seed)
+        try:
+            ps.plan(data)
+            ps.plan(data)
+            plans.append(ps.rollout_candidates()["knots"])
+        finally:
+            ps.close()
+    np.testing.assert_array_equal(plans[0], plans[1])
+    assert not np.allclose(plans[0][1:], plans[2][1:])
+
+
+def test_cross_entropy_refinement_keeps_the_best(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, refine_iterations=2, n_elite=2))
+    try:
+        cost = ps.plan(data)
+        assert np.isfinite(cost)
+        assert cost <= ps.rollout_candidates()["costs"][0] + 1e-12  # candidate 0 of the last round is the best so far
+    finally:
+        ps.close()
+
+
+def test_mpc_controller_runs_through_the_runner_without_nan():
+    ctl = plannerlib.MPCController(TINY)
+    try:
+        traj = runner.run(ctl, runner.Scenario(duration_s=0.1, seed=1))
+    finally:
+        ctl.close()
+    f = traj.frame
+    assert len(f) == 6
+    assert np.isfinite(f.drop(columns=["t"]).select_dtypes("number").to_numpy()).all()
+    assert traj.meta["controller"]["controller"] == "mpc"
+    assert traj.meta["controller"]["replans"] == 5
+    assert traj.meta["controller"]["plan_ms_mean"] > 0
+
+
+@pytest.mark.parametrize("preset", sorted(plannerlib.PRESETS))
+def test_presets_are_valid(preset):
+    cfg = plannerlib.PRESETS[preset]()
+    assert isinstance(cfg, plannerlib.PlannerConfig)
+    assert cfg.horizon_steps >= 1
+
+
+def test_paper_preset_matches_the_authors_settings():
+    cfg = plannerlib.paper()
+    assert (cfg.n_samples, cfg.horizon_s, cfg.planning_timestep_s, cfg.n_knots, cfg.interpolation, cfg.exploration) \
+        == (10, 0.35, 0.01, 3, "cubic", 0.1)
+    assert cfg.cost.name == "paper_task"
+
+
+BAD_CONFIGS = {
+    "n_samples zero": ({"n_samples": 0}, ValueError, "n_samples"),
+    "n_samples float": ({"n_samples": 2.5}, TypeError, "n_samples"),
+    "horizon negative": ({"horizon_s": -0.1}, ValueError, "horizon_s"),
+    "horizon below the step": ({"horizon_s": 0.001}, ValueError, "horizon_s"),
+    "planning step zero": ({"planning_timestep_s": 0.0}, ValueError, "planning_timestep_s"),
+    "knots zero": ({"n_knots": 0}, ValueError, "n_knots"),
+    "interpolation unknown": ({"interpolation": "spline"}, ValueError, "interpolation"),
+    "exploration negative": ({"exploration": -0.1}, ValueError, "exploration"),
+    "exploration string": ({"exploration": "0.1"}, TypeError, "exploration"),
+    "replan period zero": ({"replan_period_s": 0.0}, ValueError, "replan_period_s"),
+    "control dt nan": ({"control_dt_s": float("nan")}, ValueError, "control_dt_s"),
+    "solver iterations zero": ({"solver_iterations": 0}, ValueError, "solver_iterations"),
+    "nthread zero": ({"nthread": 0}, ValueError, "nthread"),
+    "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
+    "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
+    "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),
+}
+
+
+@pytest.mark.parametrize("fields, error, name", BAD_CONFIGS.values(), ids=BAD_CONFIGS.keys())
+def test_bad_planner_config_names_the_field(fields, error, name):
+    with pytest.raises(error, match=rf"PlannerConfig\.{name}"):
+        plannerlib.PlannerConfig(**fields)
+
+
+def test_planner_and_controller_reject_a_non_config():
+    with pytest.raises(TypeError, match="PlannerConfig"):
+        plannerlib.PredictiveSampler({"n_samples": 4}, go1.scene("flat"))
+    with pytest.raises(TypeError, match="PlannerConfig"):
+        plannerlib.MPCController("tuned")
+
+
+def test_bench_planner_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_planner.py"),
+                          "--replans", "2", "--samples", "4", "--horizon", "0.05"],
+                         capture_output=True, text=True, timeout=120, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert re.fullmatch(r"ratio planning/\(raw x threads\): \d+\.\d\d", lines[-1]), lines[-1]
+    assert any(line.startswith("rollout fraction of planning time: ") for line in lines)
+    assert any(line.startswith("planning simulated steps/s") for line in lines)
+    assert any(line.startswith("raw single-thread mj_step steps/s") for line in lines)

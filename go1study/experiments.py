@@ -1,33 +1,62 @@
 """The paper's experiments as thin compositions: a controller, a scenario, the runner, the metrics.
 
-Every trial is cached on disk by a hash of (controller spec, scenario): a
-rerun skips what is done, an interrupted sweep resumes where it stopped, and
-each result is written atomically. A trial folder holds ``trajectory.csv.gz``
-(the runner's tidy frame) and ``meta.json`` (config, seed, versions, failure).
+Notebooks 04 to 11 are built from this module:
+
+* **controllers**: :class:`ControllerSpec` (serializable, so trials can be
+  cached by it), :func:`ppo`, :func:`mpc`, and :func:`study_planner` (the tuned
+  planner, or a small one in fast mode);
+* **scenarios**: :func:`walk_scenario`, :func:`push_scenario` (a push at a
+  seed-dependent time, the same for every controller);
+* **trials**: :func:`run_cached` and :func:`sweep`. Every trial is cached on
+  disk by a hash of (controller spec, scenario, the source of the code that
+  simulates it, MuJoCo's version): a rerun skips what is done, an interrupted
+  sweep resumes where it stopped, and each result is written atomically. A
+  trial folder holds ``trajectory.csv.gz`` (the runner's tidy frame) and
+  ``meta.json`` (config, seed, versions, failure), written last;
+* **summaries**, one dict of numbers per trial: :func:`walk_summary`,
+  :func:`push_summary`, :func:`cot_summary`, :func:`recovery_summary`,
+  :func:`joint_usage`; searches: :func:`max_push_force`, :func:`first_failing_push`;
+* **results tables**: :func:`results_path`, :func:`write_results`,
+  :func:`read_results`. Full runs write ``data/results/<name>.csv`` (committed);
+  fast runs write under the fast cache, so they never overwrite shipped results;
+* **the paper's claims**: :data:`PAPER`, :data:`CLAIMS` and :func:`claims_table`
+  (notebook 11's final table).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import json
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+import math
+import os
+import re
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pandas as pd
 
-from go1study import metrics
+import go1study
+from go1study import fastmode, metrics
 from go1study import model as go1
 from go1study import planner as plannerlib
 from go1study._validate import check_choice, check_int, check_positive, check_real
-from go1study.io import atomic_write_text, config_hash, config_to_dict
-from go1study.paths import POLICY_DIR, cache_dir
-from go1study.runner import PUSH_DIRECTIONS, Scenario, Trajectory, push_along, run
+from go1study.io import atomic_write_csv, atomic_write_text, config_hash, config_to_dict
+from go1study.paths import POLICY_DIR, RESULTS_DIR, cache_dir
+from go1study.runner import PUSH_DIRECTIONS, Push, Scenario, Trajectory, git_commit, push_along, run
 
 CONTROLLER_KINDS = ("ppo", "mpc", "stand")
 
 
+# --------------------------------------------------------------------------------------
+# Controllers
+# --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ControllerSpec:
     """A serializable description of a controller, so trials can be cached by it."""
@@ -45,27 +74,72 @@ class ControllerSpec:
         check_choice("ControllerSpec.kind", self.kind, CONTROLLER_KINDS)
         if self.kind == "mpc" and self.planner is None:
             object.__setattr__(self, "planner", plannerlib.tuned())
+        if self.planner is not None and not isinstance(self.planner, plannerlib.PlannerConfig):
+            raise TypeError(f"ControllerSpec.planner must be a go1study.planner.PlannerConfig, got {self.planner!r}")
         if not self.label:
             object.__setattr__(self, "label", self.kind)
 
+    @property
+    def resolved_policy_dir(self) -> Path:
+        return Path(self.policy_dir) if self.policy_dir else POLICY_DIR / "ppo_tuned"
+
     def cache_key(self) -> dict:
+        """What decides this controller's behaviour (the label does not)."""
         d = {"kind": self.kind}
         if self.kind == "mpc":
             # Threads change the speed, never the result: keep them out of the key.
             d["planner"] = config_to_dict(dataclasses.replace(self.planner, nthread=None))
         if self.kind == "ppo":
-            pdir = Path(self.policy_dir) if self.policy_dir else POLICY_DIR / "ppo_tuned"
-            model = pdir / "model.zip"
-            d["policy"] = config_hash(model.read_bytes().hex()) if model.is_file() else str(pdir)
+            d["policy"] = _policy_fingerprint(self.resolved_policy_dir)
         return d
 
 
+def _policy_fingerprint(policy_dir: Path) -> str:
+    """A hash of the policy's files (weights, normalization, config); the path when none exist."""
+    files = [policy_dir / name for name in ("model.zip", "vecnormalize.pkl", "config.json")]
+    if not files[0].is_file():
+        return str(policy_dir)
+    h = hashlib.sha256()
+    for f in files:
+        if f.is_file():
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def mpc(planner: plannerlib.PlannerConfig | None = None, label: str = "MPC") -> ControllerSpec:
+    """The predictive-sampling controller (default planner: :func:`go1study.planner.tuned`)."""
     return ControllerSpec("mpc", planner=planner, label=label)
 
 
 def ppo(policy_dir: str | Path | None = None, label: str = "RL") -> ControllerSpec:
+    """The PPO policy (default: the shipped ``data/policies/ppo_tuned``)."""
     return ControllerSpec("ppo", policy_dir=None if policy_dir is None else str(policy_dir), label=label)
+
+
+def stand(label: str = "stand") -> ControllerSpec:
+    """The standing controller (holds the home pose): a baseline for tests."""
+    return ControllerSpec("stand", label=label)
+
+
+#: Fast mode's planner: the tuned one with fewer candidates and a shorter horizon (about 1x real time
+#: on 2 cores instead of about 0.3x). It walks worse: fast-mode numbers check the pipeline, not the paper.
+FAST_PLANNER_OVERRIDES = {"n_samples": 8, "horizon_s": 0.2}
+
+
+def fast_planner() -> plannerlib.PlannerConfig:
+    """:func:`go1study.planner.tuned` with :data:`FAST_PLANNER_OVERRIDES`."""
+    return dataclasses.replace(plannerlib.tuned(), **FAST_PLANNER_OVERRIDES)
+
+
+def study_planner() -> plannerlib.PlannerConfig:
+    """The planner the study notebooks use: ``tuned()``, or :func:`fast_planner` in fast mode."""
+    return fastmode.pick(plannerlib.tuned(), fast_planner())
+
+
+def study_controllers() -> list[ControllerSpec]:
+    """Both controllers of the comparison: ``[ppo(), mpc(study_planner())]``."""
+    return [ppo(), mpc(study_planner())]
 
 
 _CONTROLLERS: dict = {}
@@ -88,34 +162,115 @@ def make_controller(spec: ControllerSpec):
     return _CONTROLLERS[key]
 
 
+# --------------------------------------------------------------------------------------
+# Cached trials
+# --------------------------------------------------------------------------------------
+#: The modules whose source decides a trial's outcome, per controller kind: a change to any of them
+#: makes the cached trials of that kind stale (they are rerun, never silently reused).
+TRIAL_CODE = {
+    "common": ("runner.py", "model.py", "controllers.py"),
+    "mpc": ("planner.py", "costs.py", "gait.py"),
+    "ppo": ("rl.py", "env.py", "gait.py"),
+    "stand": (),
+}
+
+
+@functools.cache
+def _source_hash(kind: str, mtimes: tuple) -> str:
+    h = hashlib.sha256(mujoco.__version__.encode())
+    for name in TRIAL_CODE["common"] + TRIAL_CODE[kind]:
+        h.update(name.encode())
+        h.update((Path(go1study.__file__).parent / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def code_fingerprint(kind: str) -> str:
+    """A hash of MuJoCo's version and the source of :data:`TRIAL_CODE` for controller ``kind``."""
+    check_choice("kind", kind, CONTROLLER_KINDS)
+    pkg = Path(go1study.__file__).parent
+    mtimes = tuple(os.stat(pkg / n).st_mtime_ns for n in TRIAL_CODE["common"] + TRIAL_CODE[kind])
+    return _source_hash(kind, mtimes)
+
+
 def trial_key(spec: ControllerSpec, scenario: Scenario) -> str:
-    return config_hash({"controller": spec.cache_key(), "scenario": scenario.to_dict()})
+    """The cache key of one trial: a hash of the controller, the scenario and the code that runs them."""
+    return config_hash({"controller": spec.cache_key(), "scenario": scenario.to_dict(),
+                        "code": code_fingerprint(spec.kind)})
+
+
+def trials_dir() -> Path:
+    """Where cached trials live: ``<cache>/trials`` (separate for fast and full mode)."""
+    return cache_dir() / "trials"
+
+
+_BOOL_COLUMNS = ("nonfoot_contact", "failed")
+
+
+def _read_trajectory(folder: Path, label: str) -> Trajectory:
+    frame = pd.read_csv(folder / "trajectory.csv.gz")
+    for col in [c for c in frame.columns if c.startswith("contact_")] + list(_BOOL_COLUMNS):
+        frame[col] = frame[col].astype(bool)
+    meta = json.loads((folder / "meta.json").read_text())
+    meta["label"] = label
+    return Trajectory(frame=frame, meta=meta)
+
+
+def _atomic_write_gzip_csv(path: Path, frame: pd.DataFrame) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        frame.to_csv(tmp, index=False, compression="gzip")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def run_cached(spec: ControllerSpec, scenario: Scenario, *, root: Path | None = None,
                progress: bool = False) -> Trajectory:
-    """Run one trial, or load it from the cache when the same spec and scenario ran before."""
-    folder = Path(root or cache_dir() / "trials") / trial_key(spec, scenario)
-    traj_path, meta_path = folder / "trajectory.csv.gz", folder / "meta.json"
-    if traj_path.is_file() and meta_path.is_file():
-        frame = pd.read_csv(traj_path)
-        for col in [c for c in frame.columns if c.startswith("contact_")] + ["nonfoot_contact", "failed"]:
-            frame[col] = frame[col].astype(bool)
-        return Trajectory(frame=frame, meta=json.loads(meta_path.read_text()))
+    """Run one trial, or load it from the cache when the same spec and scenario ran before.
+
+    Args:
+        spec: the controller.
+        scenario: the trial.
+        root: the cache folder (default :func:`trials_dir`).
+        progress: a tqdm bar over simulated time while the trial runs.
+
+    Returns:
+        The :class:`~go1study.runner.Trajectory`; ``meta`` gains ``label`` (the spec's label),
+        ``trial_key`` and ``cached`` (whether it came from the cache).
+    """
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec (experiments.ppo() or experiments.mpc()), got {spec!r}")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a go1study.runner.Scenario, got {scenario!r}")
+    key = trial_key(spec, scenario)
+    folder = Path(root or trials_dir()) / key
+    if (folder / "trajectory.csv.gz").is_file() and (folder / "meta.json").is_file():
+        traj = _read_trajectory(folder, spec.label)
+        traj.meta["cached"] = True
+        return traj
     traj = run(make_controller(spec), scenario, progress=progress)
-    traj.meta["label"] = spec.label
+    traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / ".trajectory.csv.gz.tmp"
-    traj.frame.to_csv(tmp, index=False, compression="gzip")
-    tmp.replace(traj_path)
+    _atomic_write_gzip_csv(folder / "trajectory.csv.gz", traj.frame)
     # meta.json is written last: its presence marks a finished trial.
-    atomic_write_text(meta_path, json.dumps(traj.meta, indent=2, default=str))
+    atomic_write_text(folder / "meta.json", json.dumps(traj.meta, indent=2, default=str))
+    traj.meta["cached"] = False
     return traj
 
 
+# --------------------------------------------------------------------------------------
+# Scenarios
+# --------------------------------------------------------------------------------------
 def push_time(seed: int, *, earliest_s: float = 4.0, spread_s: float = 2.0) -> float:
-    """The seed-dependent push start (s): random, but the same for every controller given the seed."""
+    """The seed-dependent push start (s): random, but the same for every controller given the seed.
+
+    Uniform in ``[earliest_s, earliest_s + spread_s]``, rounded to 0.01 s (the physics step).
+    """
     check_int("seed", seed, min_value=0)
+    check_real("earliest_s", earliest_s, min_value=0.0)
+    check_real("spread_s", spread_s, min_value=0.0)
     rng = np.random.default_rng(10_000 + seed)
     # Rounded to the 0.01 s physics step so that push windows line up with steps.
     return float(np.round(earliest_s + spread_s * rng.random(), 2))
@@ -123,21 +278,258 @@ def push_time(seed: int, *, earliest_s: float = 4.0, spread_s: float = 2.0) -> f
 
 def walk_scenario(seed: int, *, duration_s: float = 20.0, scene: go1.SceneConfig | str = "flat",
                   command_vx_mps: float = 0.5, pushes=()) -> Scenario:
+    """The standardized task: walk along +x at ``command_vx_mps`` for ``duration_s`` seconds."""
     return Scenario(scene=scene if isinstance(scene, go1.SceneConfig) else go1.scene(scene), duration_s=duration_s,
                     command_vx_mps=command_vx_mps, seed=seed, pushes=tuple(pushes))
 
 
 def push_scenario(seed: int, direction: str, *, force_n: float = 150.0, duration_push_s: float = 0.2,
-                  duration_s: float = 10.0, earliest_s: float = 4.0) -> Scenario:
-    """The paper's push trial: walk, then one push along ``direction`` at the seed's push time."""
-    start = push_time(seed, earliest_s=earliest_s)
+                  duration_s: float = 10.0, earliest_s: float = 4.0, spread_s: float = 2.0,
+                  after_push_s: float = 2.5, scene: go1.SceneConfig | str = "flat") -> Scenario:
+    """The paper's push trial: walk, then one push along ``direction`` at the seed's push time.
+
+    Args:
+        seed: the trial's seed; it also picks the push time (:func:`push_time`).
+        direction: ``+x``, ``-x``, ``+y`` or ``-y`` (world frame).
+        force_n: push magnitude (N); the paper's recovery tests use 150 N.
+        duration_push_s: how long the push lasts (s); the paper uses 0.2 s.
+        duration_s: the shortest trial length (s); the trial is lengthened to watch
+            ``after_push_s`` seconds after the push ends.
+        earliest_s, spread_s: the push starts uniformly in ``[earliest_s, earliest_s + spread_s]``.
+        after_push_s: simulated time kept after the push ends (s).
+        scene: the ground.
+    """
+    check_choice("direction", direction, PUSH_DIRECTIONS)
+    check_positive("after_push_s", after_push_s)
+    start = push_time(seed, earliest_s=earliest_s, spread_s=spread_s)
     push = push_along(direction, force_n=force_n, start_s=start, duration_s=duration_push_s)
-    return walk_scenario(seed, duration_s=max(duration_s, start + duration_push_s + 2.5), pushes=(push,))
+    length = max(duration_s, round(start + duration_push_s + after_push_s, 6))
+    return walk_scenario(seed, duration_s=length, scene=scene, pushes=(push,))
+
+
+# --------------------------------------------------------------------------------------
+# Per-trial summaries
+# --------------------------------------------------------------------------------------
+def trial_push(traj: Trajectory) -> Push:
+    """The (first) push of a trial, rebuilt from its metadata."""
+    pushes = traj.meta["scenario"]["pushes"]
+    if not pushes:
+        raise ValueError("the trial has no push; build it with experiments.push_scenario(...)")
+    p = pushes[0]
+    return Push(force_n=tuple(p["force_n"]), start_s=p["start_s"], duration_s=p["duration_s"])
+
+
+def push_direction(force_n: Sequence[float]) -> str:
+    """``+x``, ``-x``, ``+y`` or ``-y``: the direction of the largest horizontal force component."""
+    fx, fy = float(force_n[0]), float(force_n[1])
+    if fx == 0 and fy == 0:
+        return "none"
+    if abs(fx) >= abs(fy):
+        return "+x" if fx > 0 else "-x"
+    return "+y" if fy > 0 else "-y"
+
+
+def walk_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
+    """Standardized-task numbers of a trial, over ``t >= after_s`` (the start-up is skipped).
+
+    ``mean_vx_mps``, ``vy_variance`` (m²/s², the paper's metric), ``distance_m``,
+    ``failure_time_s``, ``final_yaw_deg``, ``yaw_drift_deg`` (final minus
+    initial heading, unwrapped), ``final_y_m`` (lateral drift), ``mean_trunk_height_m``,
+    ``cot_paper`` (:func:`go1study.metrics.trajectory_cost_of_transport`) and
+    ``rms_torque_<kind>_nm``. Empty when the trial is not longer than ``after_s``.
+    """
+    check_real("after_s", after_s, min_value=0.0)
+    f = traj.frame
+    if f["t"].iloc[-1] <= after_s:
+        return {}
+    out = metrics.summarize(f, after_s=after_s)
+    yaw = np.unwrap(f["yaw"].to_numpy())
+    out["yaw_drift_deg"] = float(np.degrees(yaw[-1] - yaw[0]))
+    out["final_y_m"] = float(f["y"].iloc[-1] - f["y"].iloc[0])
+    out.update({f"rms_torque_{k}_nm": v for k, v in metrics.rms_torque_by_joint_kind(f).items()})
+    return out
+
+
+#: The push-response settings every notebook uses (the arguments of ``metrics.push_response``).
+PUSH_RESPONSE = {"band": 0.1, "smooth_s": 0.2, "window_s": 2.0, "baseline_s": 1.0}
+
+
+def push_definitions() -> str:
+    """The overshoot and settling-time definitions, verbatim from ``metrics.push_response``'s docstring."""
+    doc = metrics.push_response.__doc__ or ""
+    m = re.search(r"Definitions[^\n]*\n(.*?)\n\s*Returns:", doc, flags=re.S)
+    if not m:
+        raise RuntimeError("metrics.push_response's docstring lost its 'Definitions' section")
+    import textwrap
+
+    return textwrap.dedent(m.group(1)).strip()
+
+
+def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: float | None = None,
+                 smooth_s: float | None = None, baseline_s: float | None = None) -> dict:
+    """Push-response numbers of a trial with one push (definitions: :func:`push_definitions`).
+
+    The reference of every velocity is its own mean over the ``baseline_s``
+    before the push (not the command: a controller that walks a little slower
+    than commanded is not "unsettled"). The window is cut to the data left
+    after the push. Defaults come from :data:`PUSH_RESPONSE`.
+
+    Returns:
+        ``direction``, ``push_axis``, ``push_start_s``, ``force_n``;
+        along the push axis: ``velocity_overshoot_mps``, ``settling_time_s``
+        (``inf``: not settled in the window), ``position_deviation_m`` (peak
+        deviation of the CoM position from its pre-push straight-line trend);
+        forward: ``vx_overshoot_mps``, ``vx_settling_time_s``; ``failed_after_push``
+        (the paper's failure at or after the push start) and ``recovered``
+        (settled along the push axis and did not fail).
+    """
+    cfg = dict(PUSH_RESPONSE)
+    for k, v in {"band": band_mps, "window_s": window_s, "smooth_s": smooth_s, "baseline_s": baseline_s}.items():
+        if v is not None:
+            cfg[k] = v
+    f = traj.frame
+    push = trial_push(traj)
+    t = f["t"].to_numpy()
+    left = float(t[-1]) - push.end_s
+    if left <= 0:
+        raise ValueError(f"the trial ends at {t[-1]:g} s, before the push ends at {push.end_s:g} s")
+    window = min(cfg["window_s"], left)
+    direction = push_direction(push.force_n)
+    axis = direction[1]
+    kw = dict(push_start_s=push.start_s, push_end_s=push.end_s, band=cfg["band"], window_s=window,
+              smooth_s=cfg["smooth_s"], baseline_s=cfg["baseline_s"])
+    along = metrics.push_response(t, f[f"v{axis}"], **kw)
+    fwd = along if axis == "x" else metrics.push_response(t, f["vx"], **kw)
+    failed_after = bool(traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= push.start_s)
+    return {"direction": direction, "push_axis": axis, "push_start_s": push.start_s, "force_n": push.magnitude_n,
+            "velocity_reference_mps": along["reference"],
+            "velocity_overshoot_mps": along["overshoot"], "settling_time_s": along["settling_time_s"],
+            "position_deviation_m": metrics.position_deviation(t, f[axis], push_start_s=push.start_s,
+                                                               window_s=window + push.duration_s,
+                                                               baseline_s=cfg["baseline_s"]),
+            "vx_overshoot_mps": fwd["overshoot"], "vx_settling_time_s": fwd["settling_time_s"],
+            "failed_after_push": failed_after, "recovered": bool(along["settled"] and not failed_after)}
+
+
+def cot_summary(traj: Trajectory, *, after_s: float = 0.0) -> dict:
+    """Cost of transport of a trial in three labelled variants (NaN when it hardly moved).
+
+    * ``cot_paper``: the paper's Σ max(0, τ·q̇)·Δt / (m g d) with m = 12.0 kg;
+    * ``cot_model_mass``: the same with the model's own mass (``model_mass_kg``);
+    * ``cot_abs``: |τ·q̇| instead of max(0, τ·q̇), m = 12.0 kg.
+
+    Power is summed over the logged samples (every ``log_dt_s``), d is the net
+    horizontal CoM displacement over ``t >= after_s``.
+    """
+    f = traj.frame
+    mass = float(traj.meta["model_mass_kg"])
+    g = f[f["t"] >= after_s]
+    distance = metrics.distance_travelled(g["x"], g["y"]) if len(g) >= 2 else 0.0
+    out = {"distance_m": distance, "model_mass_kg": mass, "paper_mass_kg": metrics.PAPER_MASS_KG}
+    if distance <= 0.05:
+        return out | {"cot_paper": np.nan, "cot_model_mass": np.nan, "cot_abs": np.nan}
+    out["cot_paper"] = metrics.trajectory_cost_of_transport(f, after_s=after_s)
+    out["cot_model_mass"] = metrics.trajectory_cost_of_transport(f, mass_kg=mass, after_s=after_s)
+    out["cot_abs"] = metrics.trajectory_cost_of_transport(f, positive_only=False, after_s=after_s)
+    return out
+
+
+_KIND_PART = {"abduction": "hip", "hip": "thigh", "knee": "calf"}
+
+
+def joint_usage(frame: pd.DataFrame, *, after_s: float = 0.0) -> dict:
+    """How much each joint kind works, all legs pooled, over ``t >= after_s``.
+
+    ``rms_torque_<kind>_nm`` (RMS actuator torque), ``motion_std_<kind>_rad``
+    (RMS over the legs of each joint angle's standard deviation: the amplitude
+    of its motion, the paper's "amplitude of the control input"), and the knee's
+    share of each, ``knee_torque_share`` and ``knee_motion_share`` (knee / sum of
+    the three kinds; 1/3 is perfectly balanced).
+    """
+    f = frame[frame["t"] >= after_s]
+    if len(f) < 2:
+        raise ValueError(f"need at least two rows with t >= after_s={after_s} s, got {len(f)}")
+    out = {f"rms_torque_{k}_nm": v for k, v in metrics.rms_torque_by_joint_kind(f).items()}
+    for kind, part in _KIND_PART.items():
+        cols = [c for c in f.columns if c.startswith("q_") and c.endswith(f"_{part}")]
+        out[f"motion_std_{kind}_rad"] = float(np.sqrt(np.mean(f[cols].std(ddof=0).to_numpy() ** 2)))
+    for what, prefix, unit in (("torque", "rms_torque", "nm"), ("motion", "motion_std", "rad")):
+        total = sum(out[f"{prefix}_{k}_{unit}"] for k in _KIND_PART)
+        out[f"knee_{what}_share"] = out[f"{prefix}_knee_{unit}"] / total if total > 0 else np.nan
+    return out
+
+
+def recovery_summary(traj: Trajectory, *, stable_s: float = 0.5, height_fraction: float = 0.7,
+                     resume_window_s: float = 2.0, resume_vx_fraction: float = 0.5) -> dict:
+    """Did the robot fall after the push, get back on its feet, and resume walking?
+
+    Definitions:
+
+    * **fell**: the paper's failure (a non-foot geom touches the ground) at or after the push start;
+    * **back on its feet** at the first time after the fall from which, for ``stable_s``
+      seconds, no non-foot geom touches the ground and the trunk is at least
+      ``height_fraction`` of its mean height in the second before the push;
+    * **resumed walking**: back on its feet, and over the last ``resume_window_s``
+      of the trial no non-foot contact and a mean forward velocity of at least
+      ``resume_vx_fraction`` × the command.
+    """
+    check_positive("stable_s", stable_s)
+    check_real("height_fraction", height_fraction, min_value=0.0, max_value=1.0)
+    check_positive("resume_window_s", resume_window_s)
+    f = traj.frame
+    t = f["t"].to_numpy()
+    push = trial_push(traj)
+    command = float(traj.meta["scenario"]["command_vx_mps"])
+    pre = (t >= push.start_s - 1.0) & (t < push.start_s)
+    ref_height = float(f.loc[pre, "trunk_height"].mean()) if pre.any() else float(f["trunk_height"].iloc[0])
+    fell = bool(traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= push.start_s)
+    back_at = np.nan
+    if fell:
+        ok = (~f["nonfoot_contact"].to_numpy()) & (f["trunk_height"].to_numpy() >= height_fraction * ref_height)
+        dt = float(np.median(np.diff(t)))
+        need = max(1, int(round(stable_s / dt)))
+        run_len = 0
+        for i in np.flatnonzero(t >= traj.failure_time_s):
+            run_len = run_len + 1 if ok[i] else 0
+            if run_len >= need:
+                back_at = float(t[i - need + 1])
+                break
+    last = t >= t[-1] - resume_window_s
+    final_vx = float(f.loc[last, "vx"].mean())
+    upright_at_end = not bool(f.loc[last, "nonfoot_contact"].any())
+    resumed = bool(upright_at_end and final_vx >= resume_vx_fraction * command and (not fell or np.isfinite(back_at)))
+    return {"direction": push_direction(push.force_n), "force_n": push.magnitude_n, "push_start_s": push.start_s,
+            "fell": fell, "fall_time_s": traj.failure_time_s if fell else np.nan,
+            "back_on_feet_s": back_at, "time_to_stand_s": back_at - traj.failure_time_s if fell else np.nan,
+            "final_vx_mps": final_vx, "final_trunk_height_m": float(f.loc[last, "trunk_height"].mean()),
+            "resumed_walking": resumed, "recovered_from_fall": bool(fell and resumed)}
+
+
+# --------------------------------------------------------------------------------------
+# Sweeps and searches
+# --------------------------------------------------------------------------------------
+def trial_row(spec: ControllerSpec, scenario: Scenario, traj: Trajectory) -> dict:
+    """The columns every per-trial table starts with: who, what, and how it went."""
+    return {"controller": spec.label, "seed": scenario.seed, "scene": scenario.scene.name,
+            "duration_s": scenario.duration_s, "failed": traj.failed, "failure_time_s": traj.failure_time_s,
+            "failure_reason": traj.failure_reason, "realtime_factor": traj.meta["realtime_factor"],
+            "trial_key": trial_key(spec, scenario)}
 
 
 def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, progress: bool = True,
-          summarize: Callable[[Trajectory], dict] | None = None) -> pd.DataFrame:
-    """Run every (controller, scenario) pair (cached) and return one summary row per trial."""
+          summarize: Callable[[Trajectory], dict] | None = None,
+          keep: list | None = None) -> pd.DataFrame:
+    """Run every (controller, scenario) pair (cached) and return one summary row per trial.
+
+    Args:
+        specs: the controllers.
+        scenarios: the trials, run for every controller.
+        progress: a tqdm bar over trials.
+        summarize: ``traj -> dict`` of numbers (default :func:`walk_summary`).
+        keep: a list that receives every :class:`~go1study.runner.Trajectory`, for plots.
+            Trajectories are not kept otherwise (a long sweep would hold them all).
+    """
+    specs, scenarios = list(specs), list(scenarios)
     pairs = [(s, sc) for s in specs for sc in scenarios]
     it = pairs
     if progress:
@@ -147,74 +539,443 @@ def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, pro
     rows = []
     for spec, sc in it:
         traj = run_cached(spec, sc)
-        row = {"controller": spec.label, "seed": sc.seed, "scene": sc.scene.name, "duration_s": sc.duration_s,
-               "failed": traj.failed, "failure_time_s": traj.failure_time_s, "failure_reason": traj.failure_reason,
-               "realtime_factor": traj.meta["realtime_factor"]}
+        row = trial_row(spec, sc, traj)
         row.update((summarize or walk_summary)(traj))
         rows.append(row)
+        if keep is not None:
+            keep.append(traj)
     return pd.DataFrame(rows)
 
 
-def walk_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
-    """Standardized-task numbers of a trial (see :func:`go1study.metrics.summarize`)."""
-    f = traj.frame
-    if f["t"].iloc[-1] <= after_s:
-        return {}
-    out = metrics.summarize(f, after_s=after_s)
-    out.update({f"rms_torque_{k}_nm": v for k, v in metrics.rms_torque_by_joint_kind(f).items()})
-    return out
-
-
-def push_summary(traj: Trajectory, *, band_mps: float = 0.1, window_s: float = 2.0) -> dict:
-    """Push-response numbers: forward velocity settling against the command, deviations along the push."""
-    f, sc = traj.frame, traj.meta["scenario"]
-    push = sc["pushes"][0]
-    start, end = push["start_s"], push["start_s"] + push["duration_s"]
-    t = f["t"].to_numpy()
-    axis = "x" if abs(push["force_n"][0]) > 0 else "y"
-    fwd = metrics.push_response(t, f["vx"], push_start_s=start, push_end_s=end, reference=sc["command_vx_mps"],
-                                band=band_mps, window_s=window_s)
-    along = metrics.push_response(t, f[f"v{axis}"], push_start_s=start, push_end_s=end, band=band_mps,
-                                  window_s=window_s)
-    failed_after = traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= start
-    return {"push_start_s": start, "push_axis": axis, "force_n": float(np.linalg.norm(push["force_n"])),
-            "vx_overshoot_mps": fwd["overshoot"], "vx_settling_time_s": fwd["settling_time_s"],
-            "recovered_within_window": fwd["settled"] and not traj.failed,
-            f"v{axis}_push_overshoot_mps": along["overshoot"], "push_axis_overshoot_mps": along["overshoot"],
-            "push_axis_settling_time_s": along["settling_time_s"],
-            "position_deviation_m": metrics.position_deviation(t, f[axis], push_start_s=start, window_s=window_s),
-            "failed_after_push": bool(failed_after)}
+def _survived_push(traj: Trajectory, start_s: float) -> tuple[bool, bool]:
+    """(survived, failed before the push)."""
+    t_fail = traj.failure_time_s
+    if not traj.failed or t_fail is None:
+        return True, False
+    return (False, False) if t_fail >= start_s else (False, True)
 
 
 def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n: float = 0.0, hi_n: float = 1200.0,
-                   tol_n: float = 10.0, duration_push_s: float = 0.2) -> dict:
+                   tol_n: float = 10.0, duration_push_s: float = 0.2, earliest_s: float = 4.0,
+                   spread_s: float = 2.0, after_push_s: float = 2.5, max_probes: int = 30) -> dict:
     """Largest push (N) along ``direction`` the controller survives, by bisection on the force.
 
-    A trial survives when no failure happens between the push and its end
-    (2.5 s after the push). Assumes failure is monotone in the force, which
-    bisection needs; the table keeps every probe so the assumption can be checked.
+    A trial survives when no failure (a non-foot geom touching the ground)
+    happens from the push start to the trial's end, ``after_push_s`` after the
+    push. Bisection assumes failure is monotone in the force; the result keeps
+    every probe so the assumption can be checked.
+
+    Returns:
+        ``direction``, ``seed``, ``max_force_n`` (largest force survived; NaN when
+        even ``lo_n`` fails, ``hi_n`` when ``hi_n`` is survived), ``min_failed_force_n``
+        (smallest force that failed; NaN if none), ``n_probes``, ``failed_before_push``
+        (the walk failed before any push: no answer), and ``probes`` (one dict per trial).
     """
     check_choice("direction", direction, PUSH_DIRECTIONS)
     check_real("lo_n", lo_n, min_value=0.0)
     check_real("hi_n", hi_n, min_value=lo_n, strict_min=True)
     check_positive("tol_n", tol_n)
-    probes = []
+    check_int("max_probes", max_probes, min_value=2)
+    probes: list[dict] = []
 
-    def survives(force):
-        sc = push_scenario(seed, direction, force_n=force, duration_push_s=duration_push_s, duration_s=0.0)
+    def survives(force: float) -> bool:
+        sc = push_scenario(seed, direction, force_n=force, duration_push_s=duration_push_s, duration_s=0.0,
+                           earliest_s=earliest_s, spread_s=spread_s, after_push_s=after_push_s)
         traj = run_cached(spec, sc)
-        start = sc.pushes[0].start_s
-        ok = not (traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= start)
-        pre_fail = traj.failed and traj.failure_time_s is not None and traj.failure_time_s < start
-        probes.append({"force_n": force, "survived": ok, "failed_before_push": pre_fail})
+        ok, pre = _survived_push(traj, sc.pushes[0].start_s)
+        probes.append({"force_n": float(force), "survived": ok, "failed_before_push": pre,
+                       "failure_time_s": traj.failure_time_s, "push_start_s": sc.pushes[0].start_s})
         return ok
 
+    def result(max_force):
+        failed = [p["force_n"] for p in probes if not p["survived"]]
+        return {"direction": direction, "seed": seed, "max_force_n": max_force,
+                "min_failed_force_n": min(failed) if failed else np.nan, "n_probes": len(probes),
+                "failed_before_push": any(p["failed_before_push"] for p in probes), "probes": probes}
+
     if not survives(lo_n):
-        return {"direction": direction, "seed": seed, "max_force_n": np.nan, "probes": probes}
+        return result(np.nan)
     if survives(hi_n):
-        return {"direction": direction, "seed": seed, "max_force_n": hi_n, "probes": probes}
-    lo, hi = lo_n, hi_n
-    while hi - lo > tol_n:
+        return result(float(hi_n))
+    lo, hi = float(lo_n), float(hi_n)
+    while hi - lo > tol_n and len(probes) < max_probes:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if survives(mid) else (lo, mid)
-    return {"direction": direction, "seed": seed, "max_force_n": lo, "probes": probes}
+    return result(lo)
+
+
+def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], seeds: Iterable[int], *,
+                   progress: bool = True, **kwargs) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """:func:`max_push_force` for every controller, direction and seed.
+
+    Returns:
+        ``(results, probes)``: one row per (controller, direction, seed), and one row per probe trial.
+    """
+    jobs = [(s, d, seed) for s in specs for d in directions for seed in seeds]
+    it = jobs
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(jobs, desc="bisections", unit="search")
+    rows, probe_rows = [], []
+    for spec, d, seed in it:
+        r = max_push_force(spec, d, seed=seed, **kwargs)
+        probes = r.pop("probes")
+        rows.append({"controller": spec.label, **r})
+        probe_rows += [{"controller": spec.label, "direction": d, "seed": seed, "probe": i, **p}
+                       for i, p in enumerate(probes)]
+    return pd.DataFrame(rows), pd.DataFrame(probe_rows)
+
+
+def first_failing_push(spec: ControllerSpec, direction: str, forces_n: Sequence[float], *, seed: int = 0,
+                       **scenario_kwargs) -> tuple[Scenario, Trajectory]:
+    """Push with each force in turn (ascending) until the robot fails after the push.
+
+    Returns the first failing (scenario, trajectory), or the last one tried when none
+    fails. ``scenario_kwargs`` go to :func:`push_scenario` (e.g. ``after_push_s``
+    to watch the recovery for longer).
+    """
+    check_choice("direction", direction, PUSH_DIRECTIONS)
+    forces = sorted(float(check_real("forces_n[]", f, min_value=0.0)) for f in forces_n)
+    if not forces:
+        raise ValueError("forces_n must hold at least one force (N)")
+    for force in forces:
+        sc = push_scenario(seed, direction, force_n=force, **scenario_kwargs)
+        traj = run_cached(spec, sc)
+        ok, _ = _survived_push(traj, sc.pushes[0].start_s)
+        if not ok:
+            break
+    return sc, traj
+
+
+# --------------------------------------------------------------------------------------
+# Trajectories for plots and videos
+# --------------------------------------------------------------------------------------
+def timeseries(trajs: Iterable[Trajectory], columns: Sequence[str] = ("vx", "vy"), *,
+               align_to_push: bool = False) -> pd.DataFrame:
+    """One tidy frame of several trajectories: ``controller``, ``seed``, ``t`` and ``columns``.
+
+    With ``align_to_push``, ``t_from_push_s`` is time since the trial's push start,
+    and ``direction`` the push's direction.
+    """
+    parts = []
+    for traj in trajs:
+        f = traj.frame[["t", *columns]].copy()
+        f.insert(0, "controller", traj.meta.get("label", traj.meta["controller"].get("controller")))
+        f.insert(1, "seed", traj.meta["seed"])
+        f.insert(2, "scene", traj.meta["scenario"]["scene"]["name"])
+        if align_to_push:
+            push = trial_push(traj)
+            f["t_from_push_s"] = f["t"] - push.start_s
+            f["direction"] = push_direction(push.force_n)
+        parts.append(f)
+    if not parts:
+        raise ValueError("no trajectories given")
+    return pd.concat(parts, ignore_index=True)
+
+
+def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
+    """The MjModel a trajectory was simulated on (for videos), rebuilt from its metadata."""
+    sc = traj.meta["scenario"]
+    scene = go1.SceneConfig(**sc["scene"])
+    model_cfg = go1.ModelConfig(**sc["model"])
+    return go1.make_model(scene, model_cfg)
+
+
+def video(traj: Trajectory, *, fps: float = 20.0, width: int = 320, height: int = 240, start_s: float = 0.0,
+          duration_s: float | None = None, camera: str = "follow") -> list[np.ndarray]:
+    """Frames of a trajectory between ``start_s`` and ``start_s + duration_s`` (for ``mediapy.show_video``).
+
+    Software rendering costs about 0.3 s a frame on 2 cores: ``duration_s × fps`` frames.
+    """
+    from go1study import render
+
+    f = traj.frame
+    end = f["t"].iloc[-1] if duration_s is None else start_s + duration_s
+    part = f[(f["t"] >= start_s - 1e-9) & (f["t"] <= end + 1e-9)]
+    if part.empty:
+        raise ValueError(f"no rows between {start_s} s and {end} s (the trial spans "
+                         f"{f['t'].iloc[0]:g}..{f['t'].iloc[-1]:g} s)")
+    return render.render_trajectory(trajectory_model(traj), part, fps=fps, width=width, height=height,
+                                    camera=camera)
+
+
+# --------------------------------------------------------------------------------------
+# Results tables
+# --------------------------------------------------------------------------------------
+#: Each results table and the notebook that writes it.
+RESULT_TABLES = {
+    "standardized_task": "04_standardized_task",
+    "push_x": "05_push_x",
+    "push_y": "06_push_y",
+    "max_push": "07_max_push",
+    "max_push_probes": "07_max_push",
+    "cost_of_transport": "08_cost_of_transport",
+    "terrain": "09_terrain",
+    "failure_recovery": "10_failure_recovery",
+    "joint_usage": "10_failure_recovery",
+    "claims": "11_results",
+}
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
+
+
+def results_dir() -> Path:
+    """Where results tables go: ``data/results`` in full mode (committed), ``<fast cache>/results`` in fast mode."""
+    return cache_dir() / "results" if fastmode.is_fast() else RESULTS_DIR
+
+
+def results_path(name: str) -> Path:
+    """The CSV path of results table ``name`` (see :func:`results_dir`)."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"results table name must be lower-case letters, digits and '_', got {name!r}")
+    return results_dir() / f"{name}.csv"
+
+
+def write_results(name: str, frame: pd.DataFrame, *, config: dict | None = None) -> Path:
+    """Write a tidy per-trial table atomically, with a ``<name>.meta.json`` record beside it.
+
+    The record holds the settings (``config``), the package and MuJoCo versions,
+    the git commit, fast mode, the row count and the time of writing.
+    """
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(f"frame must be a pandas DataFrame, got {type(frame).__name__}")
+    path = results_path(name)
+    meta = {"table": name, "notebook": RESULT_TABLES.get(name), "rows": len(frame), "columns": list(frame.columns),
+            "fast_mode": fastmode.is_fast(), "package_version": go1study.__version__,
+            "mujoco_version": mujoco.__version__, "git_commit": git_commit(),
+            "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "config": config_to_dict(config or {})}
+    atomic_write_csv(path, frame)
+    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+    return path
+
+
+def read_results(name: str) -> pd.DataFrame:
+    """Read results table ``name``; a missing one says which notebook makes it."""
+    path = results_path(name)
+    if not path.is_file():
+        nb = RESULT_TABLES.get(name, "the notebook that writes it")
+        mode = "GO1STUDY_FAST=1 " if fastmode.is_fast() else ""
+        raise FileNotFoundError(f"no results table {name!r} at {path}; run notebooks/{nb}.py first "
+                                f"({mode}jupyter-execute, or `make study{' FAST=1' if mode else ''}`)")
+    return pd.read_csv(path)
+
+
+def load_results(names: Iterable[str] | None = None) -> dict[str, pd.DataFrame | None]:
+    """Every results table that exists (None for those not made yet)."""
+    out = {}
+    for name in names or [n for n in RESULT_TABLES if n != "claims"]:
+        try:
+            out[name] = read_results(name)
+        except FileNotFoundError:
+            out[name] = None
+    return out
+
+
+def mean_std(frame: pd.DataFrame, by: str | list[str], columns: Sequence[str]) -> pd.DataFrame:
+    """Mean, std and count of ``columns`` per group: columns ``<col>_mean``, ``<col>_std``, ``n``."""
+    g = frame.groupby(by, sort=False)
+    parts = []
+    for c in columns:
+        parts.append(g[c].mean().rename(f"{c}_mean"))
+        parts.append(g[c].std().rename(f"{c}_std"))
+    parts.append(g.size().rename("n"))
+    return pd.concat(parts, axis=1).reset_index()
+
+
+def fmt_mean_std(values, digits: int = 3) -> str:
+    """``mean ± std (n=…)`` of a sample, NaN dropped; a single value has no ``±``.
+
+    Infinite values (a settling time outside the window) are left out of the
+    mean and counted: ``0.41 ± 0.05 (n=4; 1 ∞)``.
+    """
+    v = pd.Series(values, dtype=float).dropna().to_numpy()
+    if len(v) == 0:
+        return "—"
+    n_inf = int(np.isinf(v).sum())
+    f = v[np.isfinite(v)]
+    note = f"; {n_inf} ∞" if n_inf else ""
+    if len(f) == 0:
+        return f"∞ (n={len(v)})"
+    if len(f) == 1:
+        return f"{f[0]:.{digits}g} (n={len(v)}{note})"
+    return f"{f.mean():.{digits}g} ± {f.std(ddof=1):.{digits}g} (n={len(v)}{note})"
+
+
+# --------------------------------------------------------------------------------------
+# The paper's numbers and claims
+# --------------------------------------------------------------------------------------
+#: The paper's numbers (PAPER_FACTS.md), for reference lines and the final table.
+PAPER = {
+    "vy_variance": {"RL": 0.0012, "MPC": 0.056},
+    "command_vx_mps": 0.5,
+    "push_force_n": 150.0,
+    "push_duration_s": 0.2,
+    "push_+x_deviation": {"RL": 0.4, "MPC": 0.65},
+    "push_+x_settling_advantage_rl_s": 0.25,
+    "push_-x_settling_disadvantage_rl_s": 0.3,
+    "push_y_settling_advantage_rl_s": 0.33,
+    "max_push_n": {"RL": {"+x": 520.0, "-x": 950.0, "+y": 210.0, "-y": 250.0},
+                   "MPC": {"+x": 260.0, "-x": 330.0, "+y": 290.0, "-y": 340.0}},
+    "cot": {"RL": 1.768, "MPC": 2.993},
+    "cot_duration_s": 50.0,
+}
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checkable statement of the paper: ``mean(lhs) <op> mean(rhs)`` over a results table."""
+
+    id: str
+    """Row id: the PAPER_FACTS.md claim number, with a letter where a claim has several parts."""
+    experiment: str
+    """What was run."""
+    metric: str
+    """The quantity compared, with units."""
+    table: str
+    """The results table (a :data:`RESULT_TABLES` name)."""
+    column: str
+    """The table's column holding the metric."""
+    where: tuple = ()
+    """``(column, value)`` filters that pick the rows shown as "ours" (then split by controller)."""
+    op: str = "<"
+    """``<`` or ``>``: the paper's ordering, ``mean(lhs) op mean(rhs)``."""
+    lhs: tuple | None = None
+    """Filters of the comparison's left side; None: ``where`` and controller RL."""
+    rhs: tuple | float | None = None
+    """Filters of the right side, or a constant; None: ``where`` and controller MPC."""
+    paper_rl: str = "—"
+    """The paper's RL number or statement."""
+    paper_mpc: str = "—"
+    """The paper's MPC number or statement."""
+
+
+def _claims() -> tuple[Claim, ...]:
+    mp = PAPER["max_push_n"]
+    rl_slip = (("controller", "RL"), ("scene", "slippery"))
+    rl_flat = (("controller", "RL"), ("scene", "flat"))
+    rows = [
+        Claim("1", "standardized task: +x at 0.5 m/s, flat", "vy variance (m²/s²)", "standardized_task",
+              "vy_variance", paper_rl="0.0012", paper_mpc="0.056"),
+        Claim("2a", "+x push, 150 N × 0.2 s", "x deviation from the pre-push trend (m)", "push_x",
+              "position_deviation_m", where=(("direction", "+x"),), paper_rl="0.4", paper_mpc="0.65"),
+        Claim("2b", "+x push, 150 N × 0.2 s", "vx settling time (s)", "push_x", "settling_time_s",
+              where=(("direction", "+x"),), paper_rl="~0.25 s faster than MPC", paper_mpc="—"),
+        Claim("3a", "−x push, 150 N × 0.2 s", "x deviation from the pre-push trend (m)", "push_x",
+              "position_deviation_m", where=(("direction", "-x"),), op=">",
+              paper_rl="slightly larger than MPC", paper_mpc="—"),
+        Claim("3b", "−x push, 150 N × 0.2 s", "vx settling time (s)", "push_x", "settling_time_s",
+              where=(("direction", "-x"),), op=">", paper_rl="0.3 s longer than MPC", paper_mpc="—"),
+        Claim("4a", "−y push, 150 N × 0.2 s", "vy settling time (s)", "push_y", "settling_time_s",
+              where=(("direction", "-y"),), paper_rl="0.33 s shorter than MPC", paper_mpc="—"),
+        Claim("4b", "−y push, 150 N × 0.2 s", "vy overshoot (m/s)", "push_y", "velocity_overshoot_mps",
+              where=(("direction", "-y"),), op=">", paper_rl="—", paper_mpc="smaller than RL"),
+        Claim("4c", "+y push, 150 N × 0.2 s", "vy settling time (s)", "push_y", "settling_time_s",
+              where=(("direction", "+y"),), paper_rl="shorter (\"very similar\" to −y)", paper_mpc="—"),
+        Claim("4d", "+y push, 150 N × 0.2 s", "vy overshoot (m/s)", "push_y", "velocity_overshoot_mps",
+              where=(("direction", "+y"),), op=">", paper_rl="—", paper_mpc="smaller (\"very similar\" to −y)"),
+    ]
+    for letter, d in zip("abcd", ("+x", "-x", "+y", "-y")):
+        op = ">" if mp["RL"][d] > mp["MPC"][d] else "<"
+        rows.append(Claim(f"5{letter}", f"max allowable push along {d.replace('-', '−')}, 0.2 s",
+                          "largest force survived (N)", "max_push", "max_force_n", where=(("direction", d),), op=op,
+                          paper_rl=f"{mp['RL'][d]:.0f}", paper_mpc=f"{mp['MPC'][d]:.0f}"))
+    rows += [
+        Claim("6", "50 s walk, flat", "cost of transport, paper's formula (m = 12.0 kg, positive power)",
+              "cost_of_transport", "cot_paper", paper_rl="1.768", paper_mpc="2.993"),
+        Claim("7a", "slippery floor (RL trained on the standard floor)", "distance travelled (m)", "terrain",
+              "distance_m", where=(("scene", "slippery"),), lhs=rl_slip, op="<", rhs=rl_flat, paper_rl="shorter than on flat", paper_mpc="not tested"),
+        Claim("7b", "slippery floor", "mean vx after the start-up (m/s)", "terrain", "mean_vx_mps",
+              where=(("scene", "slippery"),), lhs=rl_slip, op="<", rhs=PAPER["command_vx_mps"],
+              paper_rl="does not reach 0.5 m/s", paper_mpc="not tested"),
+        Claim("8a", "uneven terrain", "distance travelled (m)", "terrain", "distance_m",
+              where=(("scene", "uneven"),), lhs=(("controller", "RL"), ("scene", "uneven")), op="<",
+              rhs=rl_slip, paper_rl="even shorter than on slippery", paper_mpc="not tested"),
+        Claim("8b", "uneven terrain", "vy variance (m²/s²)", "terrain", "vy_variance",
+              where=(("scene", "uneven"),), lhs=(("controller", "RL"), ("scene", "uneven")), op=">",
+              rhs=rl_flat, paper_rl="x/y fluctuation (more than on flat)",
+              paper_mpc="not tested"),
+        Claim("9", "failure (trunk touches the ground) and recovery", "fraction of falls after which it walks again",
+              "failure_recovery", "resumed_walking", where=(("fell", True),),
+              paper_rl="does not recover (0)", paper_mpc="recovers, resumes walking (1)"),
+        Claim("10a", "joint usage, standardized walk", "knee share of RMS torque (1/3 = balanced)", "joint_usage",
+              "knee_torque_share", where=(("condition", "walk"),), op=">", paper_rl="knee-dominant",
+              paper_mpc="balanced"),
+        Claim("10b", "joint usage, standardized walk", "knee share of joint motion (1/3 = balanced)", "joint_usage",
+              "knee_motion_share", where=(("condition", "walk"),), op=">", paper_rl="knee-dominant",
+              paper_mpc="balanced"),
+    ]
+    return tuple(rows)
+
+
+CLAIMS = _claims()
+
+
+def _select(frame: pd.DataFrame, filters) -> pd.DataFrame:
+    mask = pd.Series(True, index=frame.index)
+    for col, value in filters:
+        if col not in frame.columns:
+            return frame.iloc[0:0]
+        s = frame[col]
+        mask &= s.astype(str).str.lower() == str(value).lower() if isinstance(value, bool) else s == value
+    return frame[mask]
+
+
+def _describe_side(filters) -> str:
+    if not isinstance(filters, tuple):
+        return f"{filters:g}"
+    return " ".join(str(v) for _, v in filters)
+
+
+def evaluate_claim(claim: Claim, tables: dict[str, pd.DataFrame | None]) -> dict:
+    """One row of the final table: the paper's values, ours (mean ± std, n), and a verdict.
+
+    Verdict: ``agrees`` when the paper's ordering holds between the means,
+    ``disagrees`` when it is reversed; ``(within noise)`` is added when, with at
+    least two trials a side, the difference is under twice its standard error;
+    ``not run`` when the table or the rows are missing.
+    """
+    table = tables.get(claim.table)
+    row = {"claim": claim.id, "experiment": claim.experiment, "metric": claim.metric,
+           "paper RL": claim.paper_rl, "paper MPC": claim.paper_mpc}
+    lhs_d = claim.lhs if claim.lhs is not None else (("controller", "RL"),)
+    rhs_d = claim.rhs if claim.rhs is not None else (("controller", "MPC"),)
+    test = f"{_describe_side(lhs_d)} {claim.op} {_describe_side(rhs_d)}"
+    if table is None or claim.column not in table.columns:
+        return row | {"ours RL": "—", "ours MPC": "—", "test": test, "verdict": "not run",
+                      "source": f"{claim.table}.csv ({RESULT_TABLES.get(claim.table)})"}
+    shown = _select(table, claim.where)
+    for ctrl in ("RL", "MPC"):
+        row[f"ours {ctrl}"] = fmt_mean_std(_select(shown, (("controller", ctrl),))[claim.column].astype(float))
+    lhs = claim.lhs if claim.lhs is not None else tuple(claim.where) + (("controller", "RL"),)
+    rhs = claim.rhs if claim.rhs is not None else tuple(claim.where) + (("controller", "MPC"),)
+    a = _select(table, lhs)[claim.column].astype(float).dropna()
+    if isinstance(rhs, tuple):
+        b = _select(table, rhs)[claim.column].astype(float).dropna()
+    else:
+        b = pd.Series([float(rhs)] * max(1, len(a)))
+    if len(a) == 0 or len(b) == 0:
+        return row | {"test": test, "verdict": "not run", "source": f"{claim.table}.csv"}
+    ma, mb = float(a.mean()), float(b.mean())
+    holds = ma < mb if claim.op == "<" else ma > mb
+    verdict = "agrees" if holds else "disagrees"
+    if ma == mb:
+        verdict = "tie"
+    finite = np.isfinite(a).all() and np.isfinite(b).all()
+    if isinstance(rhs, tuple) and len(a) >= 2 and len(b) >= 2 and finite:
+        se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+        if abs(ma - mb) < 2 * se:
+            verdict += " (within noise)"
+    elif not finite:
+        verdict += " (some trials did not settle: mean is ∞)"
+    elif min(len(a), len(b)) < 2 and isinstance(rhs, tuple):
+        verdict += " (1 trial, no error bar)"
+    test_values = f"{test}: {ma:.3g} {claim.op} {mb:.3g}"
+    return row | {"test": test_values, "verdict": verdict, "source": f"{claim.table}.csv"}
+
+
+def claims_table(tables: dict[str, pd.DataFrame | None] | None = None,
+                 claims: Sequence[Claim] = CLAIMS) -> pd.DataFrame:
+    """The final table: one row per claim (see :func:`evaluate_claim`); tables default to :func:`load_results`."""
+    tables = load_results() if tables is None else tables
+    return pd.DataFrame([evaluate_claim(c, tables) for c in claims])
+

@@ -1,0 +1,475 @@
+"""Experiments: cached trials (reruns, interrupted sweeps, atomic writes), scenarios, summaries, searches,
+results-table locations and the final claims table."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from go1study import experiments as ex
+from go1study import metrics, planner, runner
+from go1study.paths import RESULTS_DIR
+
+#: A planner small enough for a test: 4 candidates over a 0.05 s horizon.
+TINY_PLANNER = dataclasses.replace(planner.tuned(), n_samples=4, horizon_s=0.05, nthread=1)
+TINY = {"stand": ex.stand(), "ppo": ex.ppo(), "mpc": ex.mpc(TINY_PLANNER)}
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """A fresh cache (and results) folder for the test; fast mode off unless a test turns it on."""
+    monkeypatch.setenv("GO1STUDY_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("GO1STUDY_FAST", raising=False)
+    monkeypatch.chdir(tmp_path)  # MuJoCo may write MUJOCO_LOG.TXT into the working directory
+    return tmp_path / "cache"
+
+
+@pytest.fixture
+def counted_run(monkeypatch):
+    """Replace the runner inside experiments by the real one plus a call counter."""
+    calls = []
+    real = runner.run
+
+    def run(controller, scenario, **kw):
+        calls.append(scenario)
+        return real(controller, scenario, **kw)
+
+    monkeypatch.setattr(ex, "run", run)
+    return calls
+
+
+def _short(seed=0, duration_s=0.2, **kw):
+    return ex.walk_scenario(seed, duration_s=duration_s, **kw)
+
+
+# ---------------------------------------------------------------- cached trials
+@pytest.mark.parametrize("kind", list(TINY))
+def test_run_cached_runs_once_and_reloads_the_same_trajectory(cache, counted_run, kind):
+    sc = _short()
+    first = ex.run_cached(TINY[kind], sc)
+    second = ex.run_cached(TINY[kind], sc)
+    assert len(counted_run) == 1
+    assert first.meta["cached"] is False and second.meta["cached"] is True
+    assert not first.frame.isna().any().any()
+    pd.testing.assert_frame_equal(first.frame, second.frame, check_exact=False, rtol=1e-12)
+    assert second.frame["failed"].dtype == bool and second.frame["contact_FL"].dtype == bool
+    assert second.meta["label"] == TINY[kind].label and second.meta["trial_key"] == ex.trial_key(TINY[kind], sc)
+
+
+def test_run_cached_keeps_fast_and_full_trials_apart(cache, counted_run, monkeypatch):
+    sc = _short()
+    ex.run_cached(ex.stand(), sc)
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    ex.run_cached(ex.stand(), sc)
+    assert len(counted_run) == 2
+    assert (cache / "full" / "trials").is_dir() and (cache / "fast" / "trials").is_dir()
+
+
+def test_run_cached_reruns_after_the_scenario_changes(cache, counted_run):
+    ex.run_cached(ex.stand(), _short(seed=0))
+    ex.run_cached(ex.stand(), _short(seed=1))
+    ex.run_cached(ex.stand(), _short(seed=0))
+    assert len(counted_run) == 2
+
+
+def test_label_and_threads_do_not_change_the_key_but_the_planner_does():
+    sc = _short()
+    base = ex.trial_key(ex.mpc(TINY_PLANNER), sc)
+    assert ex.trial_key(ex.mpc(TINY_PLANNER, label="other"), sc) == base
+    assert ex.trial_key(ex.mpc(dataclasses.replace(TINY_PLANNER, nthread=2)), sc) == base
+    assert ex.trial_key(ex.mpc(dataclasses.replace(TINY_PLANNER, n_samples=5)), sc) != base
+    assert ex.trial_key(ex.stand(), sc) != base
+
+
+def test_key_changes_with_the_simulation_code(monkeypatch):
+    sc = _short()
+    before = ex.trial_key(ex.stand(), sc)
+    monkeypatch.setattr(ex, "code_fingerprint", lambda kind: "edited")
+    assert ex.trial_key(ex.stand(), sc) != before
+
+
+def test_code_fingerprint_covers_each_kind():
+    prints = {kind: ex.code_fingerprint(kind) for kind in ex.CONTROLLER_KINDS}
+    assert len(set(prints.values())) == len(prints)
+    with pytest.raises(ValueError, match="kind"):
+        ex.code_fingerprint("dqn")
+
+
+def test_interrupted_sweep_keeps_finished_trials_and_resumes(cache, monkeypatch):
+    scenarios = [_short(seed=s) for s in range(4)]
+    real = runner.run
+    calls = []
+
+    def interrupted(controller, scenario, **kw):
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the user stops the sweep during its third trial
+        calls.append(scenario.seed)
+        return real(controller, scenario, **kw)
+
+    monkeypatch.setattr(ex, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        ex.sweep([ex.stand()], scenarios, progress=False)
+    assert calls == [0, 1]
+    finished = [p for p in (cache / "full" / "trials").iterdir() if (p / "meta.json").is_file()]
+    assert len(finished) == 2
+
+    resumed = []
+    monkeypatch.setattr(ex, "run", lambda c, s, **kw: resumed.append(s.seed) or real(c, s, **kw))
+    table = ex.sweep([ex.stand()], scenarios, progress=False, summarize=lambda traj: {})
+    assert resumed == [2, 3]
+    assert list(table["seed"]) == [0, 1, 2, 3] and list(table["controller"]) == ["stand"] * 4
+
+
+def test_a_trial_that_fails_to_write_leaves_no_files_and_reruns(cache, counted_run, monkeypatch):
+    sc = _short()
+    real_to_csv = pd.DataFrame.to_csv
+
+    def broken(self, path, *a, **kw):
+        with open(path, "w") as fh:
+            fh.write("t,x\n0.0,")  # half a file, then the disk fills up
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", broken)
+    with pytest.raises(OSError, match="disk full"):
+        ex.run_cached(ex.stand(), sc)
+    folder = cache / "full" / "trials" / ex.trial_key(ex.stand(), sc)
+    assert list(folder.iterdir()) == []
+    monkeypatch.setattr(pd.DataFrame, "to_csv", real_to_csv)
+    assert ex.run_cached(ex.stand(), sc).meta["cached"] is False
+    assert len(counted_run) == 2
+    assert sorted(p.name for p in folder.iterdir()) == ["meta.json", "trajectory.csv.gz"]
+
+
+def test_sweep_keeps_trajectories_on_request(cache):
+    kept = []
+    table = ex.sweep([ex.stand()], [_short(seed=0), _short(seed=1)], progress=False, keep=kept)
+    assert len(kept) == 2 and len(table) == 2
+    assert {"controller", "seed", "scene", "failed", "trial_key", "realtime_factor"} <= set(table.columns)
+
+
+def test_run_cached_rejects_bad_arguments(cache):
+    with pytest.raises(TypeError, match="ControllerSpec"):
+        ex.run_cached("ppo", _short())
+    with pytest.raises(TypeError, match="Scenario"):
+        ex.run_cached(ex.stand(), {"duration_s": 1.0})
+    with pytest.raises(ValueError, match="ControllerSpec.kind"):
+        ex.ControllerSpec("sac")
+
+
+# ---------------------------------------------------------------- controllers
+def test_study_planner_is_tuned_in_full_mode_and_small_in_fast_mode(monkeypatch):
+    monkeypatch.delenv("GO1STUDY_FAST", raising=False)
+    assert ex.study_planner() == planner.tuned()
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    fast = ex.study_planner()
+    assert fast == ex.fast_planner()
+    for field, value in ex.FAST_PLANNER_OVERRIDES.items():
+        assert getattr(fast, field) == value
+    assert [s.label for s in ex.study_controllers()] == ["RL", "MPC"]
+
+
+# ---------------------------------------------------------------- scenarios
+def test_push_time_is_seeded_on_the_grid_and_in_range():
+    times = [ex.push_time(s, earliest_s=4.0, spread_s=2.0) for s in range(20)]
+    assert times == [ex.push_time(s) for s in range(20)]
+    assert all(4.0 <= t <= 6.0 for t in times) and len(set(times)) > 10
+    assert all(abs(t * 100 - round(t * 100)) < 1e-9 for t in times)
+    assert ex.push_time(3, earliest_s=0.5, spread_s=0.0) == 0.5
+
+
+@pytest.mark.parametrize("direction", list(runner.PUSH_DIRECTIONS))
+def test_push_scenario_watches_after_the_push(direction):
+    sc = ex.push_scenario(2, direction, force_n=150.0, duration_s=0.0, earliest_s=0.5, spread_s=0.2,
+                          after_push_s=0.8)
+    (push,) = sc.pushes
+    assert push.magnitude_n == pytest.approx(150.0) and push.duration_s == 0.2
+    assert sc.duration_s == pytest.approx(push.end_s + 0.8)
+    assert ex.push_direction(push.force_n) == direction
+    # The same seed gives every controller the same push.
+    assert ex.push_scenario(2, direction, duration_s=0.0, earliest_s=0.5, spread_s=0.2).pushes[0].start_s == \
+        push.start_s
+
+
+def test_push_scenario_rejects_bad_direction():
+    with pytest.raises(ValueError, match="direction"):
+        ex.push_scenario(0, "up")
+
+
+# ---------------------------------------------------------------- summaries on synthetic trials
+def _fake_traj(frame: pd.DataFrame, *, push=None, command=0.5, failure_time=None, mass=12.0) -> ex.Trajectory:
+    n = len(frame)
+    base = {"vx": 0.0, "vy": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "trunk_height": 0.25, "nonfoot_contact": False}
+    for col, value in base.items():
+        if col not in frame:
+            frame[col] = value
+    frame["failed"] = False if failure_time is None else frame["t"] >= failure_time
+    sc = {"command_vx_mps": command, "pushes": [] if push is None else [dataclasses.asdict(push)],
+          "scene": {"name": "flat"}}
+    meta = {"scenario": sc, "seed": 0, "label": "fake", "controller": {"controller": "fake"},
+            "failed": failure_time is not None, "failure_time_s": failure_time,
+            "failure_reason": None if failure_time is None else "non-foot ground contact", "model_mass_kg": mass,
+            "realtime_factor": 1.0}
+    assert len(frame) == n
+    return ex.Trajectory(frame=frame, meta=meta)
+
+
+def test_push_summary_of_a_known_velocity_bump():
+    t = np.round(np.arange(0, 6.0, 0.02), 2)
+    push = runner.push_along("+y", force_n=150.0, start_s=2.0, duration_s=0.2)
+    vy = np.where((t >= 2.0) & (t < 2.5), 0.4, 0.0)  # 0.4 m/s sideways for half a second
+    traj = _fake_traj(pd.DataFrame({"t": t, "vy": vy, "y": np.cumsum(vy) * 0.02}), push=push)
+    out = ex.push_summary(traj, smooth_s=0.0, band_mps=0.1)
+    assert out["direction"] == "+y" and out["push_axis"] == "y" and out["force_n"] == pytest.approx(150.0)
+    assert out["velocity_overshoot_mps"] == pytest.approx(0.4)
+    # Back inside the band at t = 2.5 s, 0.3 s after the push ends at 2.2 s.
+    assert out["settling_time_s"] == pytest.approx(0.3)
+    assert out["position_deviation_m"] == pytest.approx(0.2, abs=0.01)
+    assert out["vx_overshoot_mps"] == 0.0 and out["recovered"] and not out["failed_after_push"]
+
+
+def test_push_summary_cuts_the_window_to_the_data_and_flags_failures():
+    t = np.round(np.arange(0, 1.5, 0.02), 2)
+    push = runner.push_along("-x", force_n=300.0, start_s=0.5, duration_s=0.2)
+    vx = np.where(t >= 0.5, -1.0, 0.5)
+    traj = _fake_traj(pd.DataFrame({"t": t, "vx": vx, "x": np.cumsum(vx) * 0.02}), push=push, failure_time=0.9)
+    out = ex.push_summary(traj, smooth_s=0.0)
+    assert out["direction"] == "-x" and out["settling_time_s"] == np.inf
+    assert out["failed_after_push"] and not out["recovered"]
+
+
+def test_push_definitions_are_the_metric_docstring_verbatim():
+    text = ex.push_definitions()
+    assert "**overshoot**" in text and "**settling time**" in text
+    assert text.splitlines()[0] in metrics.push_response.__doc__
+
+
+def _fall_frame(back_at=None, walks=True):
+    t = np.round(np.arange(0, 8.0, 0.02), 2)
+    down = (t >= 2.0) & (t < (back_at if back_at is not None else 99))
+    return pd.DataFrame({"t": t, "nonfoot_contact": down, "trunk_height": np.where(down, 0.08, 0.25),
+                         "vx": np.where(down | (not walks), 0.0, 0.5)})
+
+
+def test_recovery_summary_of_a_fall_and_a_recovery():
+    push = runner.push_along("-x", force_n=600.0, start_s=1.8, duration_s=0.2)
+    traj = _fake_traj(_fall_frame(back_at=3.0), push=push, failure_time=2.0)
+    out = ex.recovery_summary(traj)
+    assert out["fell"] and out["back_on_feet_s"] == pytest.approx(3.0) and out["time_to_stand_s"] == pytest.approx(1.0)
+    assert out["resumed_walking"] and out["recovered_from_fall"]
+
+
+@pytest.mark.parametrize("back_at, walks", [(None, True), (3.0, False)], ids=["stays-down", "stands-still"])
+def test_recovery_summary_without_recovery(back_at, walks):
+    push = runner.push_along("-x", force_n=600.0, start_s=1.8, duration_s=0.2)
+    out = ex.recovery_summary(_fake_traj(_fall_frame(back_at, walks), push=push, failure_time=2.0))
+    assert out["fell"] and not out["resumed_walking"] and not out["recovered_from_fall"]
+    assert np.isnan(out["back_on_feet_s"]) == (back_at is None)
+
+
+def test_joint_usage_of_a_knee_only_gait():
+    t = np.arange(0, 1.0, 0.02)
+    frame = pd.DataFrame({"t": t})
+    for leg in ("FL", "FR", "RL", "RR"):
+        for part in ("hip", "thigh", "calf"):
+            active = part == "calf"
+            frame[f"tau_{leg}_{part}"] = 2.0 * np.sin(6 * t) if active else 0.0
+            frame[f"q_{leg}_{part}"] = np.sin(6 * t) if active else 0.3
+    out = ex.joint_usage(frame)
+    assert out["knee_torque_share"] == pytest.approx(1.0) and out["knee_motion_share"] == pytest.approx(1.0)
+    assert out["rms_torque_hip_nm"] == 0.0 and out["motion_std_abduction_rad"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_cot_summary_matches_the_metric_and_is_nan_without_motion(cache):
+    traj = ex.run_cached(ex.stand(), _short(duration_s=0.4))
+    out = ex.cot_summary(traj)
+    assert np.isnan(out["cot_paper"])  # standing still: no distance, no cost of transport
+    t = np.arange(0, 2.0, 0.02)
+    frame = pd.DataFrame({"t": t, "x": 0.5 * t, "y": 0.0, "tau_FL_calf": 2.0, "dq_FL_calf": np.where(t < 1, 3.0, -3.0)})
+    out = ex.cot_summary(_fake_traj(frame, mass=12.5))
+    assert out["cot_paper"] == pytest.approx(metrics.trajectory_cost_of_transport(frame))
+    assert out["cot_model_mass"] == pytest.approx(out["cot_paper"] * 12.0 / 12.5)
+    assert out["cot_abs"] == pytest.approx(2 * out["cot_paper"])
+
+
+def test_walk_summary_reports_yaw_drift_and_skips_short_trials(cache):
+    traj = ex.run_cached(ex.stand(), _short(duration_s=0.6))
+    assert ex.walk_summary(traj, after_s=1.0) == {}
+    out = ex.walk_summary(traj, after_s=0.2)
+    assert {"mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m", "rms_torque_knee_nm"} <= set(out)
+
+
+def test_timeseries_aligns_to_the_push(cache):
+    sc = ex.push_scenario(0, "+y", force_n=20.0, duration_s=0.0, earliest_s=0.2, spread_s=0.0, after_push_s=0.2)
+    long = ex.timeseries([ex.run_cached(ex.stand(), sc)], ["vy"], align_to_push=True)
+    assert set(long["direction"]) == {"+y"} and long["t_from_push_s"].iloc[0] == pytest.approx(-0.2)
+    assert list(long.columns[:3]) == ["controller", "seed", "scene"]
+
+
+# ---------------------------------------------------------------- searches with a fake simulator
+@pytest.fixture
+def threshold_robot(monkeypatch):
+    """run_cached replaced by a robot that falls, 0.3 s after the push, iff the push exceeds a threshold."""
+    state = {"threshold_n": 333.0, "calls": []}
+
+    def fake(spec, scenario, **kw):
+        push = scenario.pushes[0]
+        state["calls"].append(push.magnitude_n)
+        falls = push.magnitude_n > state["threshold_n"]
+        t = np.round(np.arange(0, scenario.duration_s + 1e-9, 0.02), 2)
+        frame = pd.DataFrame({"t": t})
+        return _fake_traj(frame, push=push, failure_time=push.start_s + 0.3 if falls else None)
+
+    monkeypatch.setattr(ex, "run_cached", fake)
+    return state
+
+
+def test_max_push_force_bisects_to_the_threshold(threshold_robot):
+    out = ex.max_push_force(ex.stand(), "+x", lo_n=0.0, hi_n=1000.0, tol_n=10.0, earliest_s=0.5, spread_s=0.0,
+                            after_push_s=0.5)
+    assert 323.0 <= out["max_force_n"] <= 333.0 < out["min_failed_force_n"] <= out["max_force_n"] + 10.0
+    assert out["n_probes"] == len(out["probes"]) == len(threshold_robot["calls"])
+    assert all(p["survived"] == (p["force_n"] <= 333.0) for p in out["probes"])
+
+
+def test_max_push_force_edges(threshold_robot):
+    threshold_robot["threshold_n"] = 5000.0
+    assert ex.max_push_force(ex.stand(), "-y", hi_n=800.0)["max_force_n"] == 800.0
+    threshold_robot["threshold_n"] = -1.0
+    out = ex.max_push_force(ex.stand(), "-y", hi_n=800.0)
+    assert np.isnan(out["max_force_n"]) and out["n_probes"] == 1
+
+
+def test_max_push_force_respects_max_probes(threshold_robot):
+    out = ex.max_push_force(ex.stand(), "+y", hi_n=1000.0, tol_n=0.001, max_probes=5)
+    assert out["n_probes"] == 5
+
+
+def test_max_push_sweep_is_tidy(threshold_robot):
+    results, probes = ex.max_push_sweep([ex.stand("A"), ex.stand("B")], ["+x", "-x"], [0, 1], progress=False,
+                                        hi_n=600.0, tol_n=300.0)
+    assert len(results) == 8 and set(results["controller"]) == {"A", "B"}
+    assert {"controller", "direction", "seed", "probe", "force_n", "survived"} <= set(probes.columns)
+    assert (results["max_force_n"] == 300.0).all()
+
+
+def test_first_failing_push_stops_at_the_first_failure(threshold_robot):
+    sc, traj = ex.first_failing_push(ex.stand(), "-x", [800.0, 200.0, 400.0], earliest_s=0.5, spread_s=0.0,
+                                     after_push_s=1.0)
+    assert threshold_robot["calls"] == [200.0, 400.0] and traj.failed and sc.pushes[0].magnitude_n == 400.0
+    with pytest.raises(ValueError, match="forces_n"):
+        ex.first_failing_push(ex.stand(), "-x", [])
+
+
+def test_max_push_force_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="direction"):
+        ex.max_push_force(ex.stand(), "z")
+    with pytest.raises(ValueError, match="hi_n"):
+        ex.max_push_force(ex.stand(), "+x", lo_n=100.0, hi_n=50.0)
+
+
+# ---------------------------------------------------------------- results tables
+def test_results_path_full_mode_is_the_committed_folder(monkeypatch):
+    monkeypatch.delenv("GO1STUDY_FAST", raising=False)
+    assert ex.results_path("push_x") == RESULTS_DIR / "push_x.csv"
+
+
+def test_results_path_fast_mode_never_touches_shipped_results(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    path = ex.results_path("push_x")
+    assert path == cache / "fast" / "results" / "push_x.csv"
+    assert RESULTS_DIR not in path.parents
+
+
+@pytest.mark.parametrize("name", ["", "Push", "../x", "a b", 3])
+def test_results_path_rejects_bad_names(name):
+    with pytest.raises(ValueError, match="results table name"):
+        ex.results_path(name)
+
+
+def test_write_and_read_results_roundtrip_with_a_record(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    table = pd.DataFrame({"controller": ["RL", "MPC"], "seed": [0, 0], "vy_variance": [0.001, 0.05]})
+    path = ex.write_results("standardized_task", table, config={"seeds": [0]})
+    pd.testing.assert_frame_equal(ex.read_results("standardized_task"), table)
+    meta = json.loads(path.with_suffix(".meta.json").read_text())
+    assert meta["fast_mode"] is True and meta["rows"] == 2 and meta["config"] == {"seeds": [0]}
+    assert meta["notebook"] == "04_standardized_task" and "git_commit" in meta
+
+
+def test_write_results_is_atomic(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    old = pd.DataFrame({"a": [1, 2]})
+    path = ex.write_results("terrain", old)
+
+    def broken(self, fh, *a, **kw):
+        fh.write("a\n1\n")  # a partial write, then a crash
+        raise RuntimeError("crash while writing")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", broken)
+    with pytest.raises(RuntimeError, match="crash"):
+        ex.write_results("terrain", pd.DataFrame({"a": [3, 4, 5]}))
+    monkeypatch.undo()
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    monkeypatch.setenv("GO1STUDY_CACHE", str(cache))
+    assert sorted(p.name for p in path.parent.iterdir()) == ["terrain.csv", "terrain.meta.json"]
+    pd.testing.assert_frame_equal(pd.read_csv(path), old)
+
+
+def test_missing_results_say_which_notebook_makes_them(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    with pytest.raises(FileNotFoundError, match="07_max_push"):
+        ex.read_results("max_push")
+    assert all(v is None for v in ex.load_results().values())
+
+
+# ---------------------------------------------------------------- the paper's claims
+def test_fmt_mean_std():
+    assert ex.fmt_mean_std([]) == "—"
+    assert ex.fmt_mean_std([0.5]) == "0.5 (n=1)"
+    assert ex.fmt_mean_std([1.0, 3.0]) == "2 ± 1.41 (n=2)"
+    assert ex.fmt_mean_std([1.0, 3.0, np.inf]) == "2 ± 1.41 (n=3; 1 ∞)"
+    assert ex.fmt_mean_std([np.inf]) == "∞ (n=1)"
+
+
+def _tables(rl_vy, mpc_vy):
+    std = pd.DataFrame({"controller": ["RL"] * len(rl_vy) + ["MPC"] * len(mpc_vy), "vy_variance": rl_vy + mpc_vy})
+    terrain = pd.DataFrame({"controller": ["RL"] * 3, "scene": ["flat", "slippery", "uneven"],
+                            "distance_m": [9.0, 6.0, 7.0], "mean_vx_mps": [0.5, 0.3, 0.35],
+                            "vy_variance": [0.001, 0.002, 0.003]})
+    return {"standardized_task": std, "terrain": terrain}
+
+
+def _claim(table, claim_id):
+    return table.set_index("claim").loc[claim_id]
+
+
+def test_claims_table_verdicts():
+    table = ex.claims_table(_tables([0.001, 0.002, 0.0015], [0.05, 0.06, 0.055]))
+    assert len(table) == len(ex.CLAIMS) and list(table["claim"]) == [c.id for c in ex.CLAIMS]
+    row = _claim(table, "1")
+    assert row["verdict"] == "agrees" and row["paper RL"] == "0.0012" and "(n=3)" in row["ours RL"]
+    assert _claim(table, "7a")["verdict"].startswith("agrees")  # RL: 6 m on slippery < 9 m on flat
+    assert _claim(table, "7b")["verdict"].startswith("agrees")  # 0.3 m/s < 0.5 m/s
+    assert _claim(table, "8a")["verdict"].startswith("disagrees")  # 7 m on uneven is not < 6 m on slippery
+    assert _claim(table, "6")["verdict"] == "not run" and _claim(table, "6")["ours RL"] == "—"
+
+
+def test_claims_table_flags_noise_and_single_trials():
+    noisy = ex.claims_table(_tables([0.01, 0.09], [0.05, 0.06]))
+    assert _claim(noisy, "1")["verdict"] == "agrees (within noise)"
+    reversed_ = ex.claims_table(_tables([0.1, 0.11], [0.01, 0.012]))
+    assert _claim(reversed_, "1")["verdict"] == "disagrees"
+    single = ex.claims_table(_tables([0.001], [0.05]))
+    assert _claim(single, "1")["verdict"] == "agrees (1 trial, no error bar)"
+
+
+def test_claims_cover_every_paper_row_and_name_existing_tables():
+    assert {c.id.rstrip("abcd") for c in ex.CLAIMS} == {str(i) for i in range(1, 11)}
+    assert all(c.table in ex.RESULT_TABLES and c.op in "<>" for c in ex.CLAIMS)
+    mp = ex.PAPER["max_push_n"]
+    assert {c.id: c.op for c in ex.CLAIMS if c.id.startswith("5")} == {"5a": ">", "5b": ">", "5c": "<", "5d": "<"}
+    assert mp["RL"]["-x"] == 950.0 and ex.PAPER["cot"] == {"RL": 1.768, "MPC": 2.993}

@@ -1,0 +1,167 @@
+"""PPO: config validation, presets, a tiny training run and its folder, the runner adapter, the shipped policy."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from go1study import paths, rl, runner
+from go1study import env as go1env
+from go1study import model as go1
+
+#: A training run of a few hundred steps: 2 envs × 64 steps per rollout, 2 rollouts.
+TINY = dataclasses.replace(rl.tuned(), total_timesteps=256, n_envs=2, n_steps=64, batch_size=64, n_epochs=1)
+POLICY_FILES = ("model.zip", "vecnormalize.pkl", "config.json", "meta.json", "learning_curve.csv")
+
+
+@pytest.fixture(scope="module")
+def tiny_policy(tmp_path_factory):
+    return rl.train(TINY, tmp_path_factory.mktemp("tiny_policy"), progress=False)
+
+
+def test_tiny_training_writes_a_self_describing_folder(tiny_policy):
+    for name in POLICY_FILES:
+        assert (tiny_policy / name).is_file(), name
+    meta = json.loads((tiny_policy / "meta.json").read_text())
+    assert meta["seed"] == TINY.seed
+    assert meta["total_timesteps"] >= TINY.total_timesteps
+    assert meta["wall_time_s"] > 0 and meta["steps_per_s"] > 0
+    for key in ("package_version", "git_commit", "sb3_version", "torch_version", "mujoco_version"):
+        assert meta[key], key
+    curve = pd.read_csv(tiny_policy / "learning_curve.csv")
+    assert list(curve.columns) == ["timesteps", "wall_s", "ep_reward_mean", "ep_length_mean", "episodes"]
+    assert len(curve) == 2  # one row per rollout
+    assert curve["timesteps"].is_monotonic_increasing
+
+
+def test_load_config_round_trips(tiny_policy):
+    assert rl.load_config(tiny_policy) == TINY
+
+
+def test_ppo_controller_runs_through_the_runner(tiny_policy):
+    ctl = rl.PPOController(tiny_policy)
+    traj = runner.run(ctl, runner.Scenario(duration_s=0.3, seed=2))
+    assert len(traj.frame) == 16
+    assert np.isfinite(traj.frame.select_dtypes("number").to_numpy()).all()
+    assert traj.meta["controller"]["controller"] == "ppo"
+    # Targets stay inside home ± action scale: actions are clipped to [-1, 1].
+    act = ctl.act(model=None, data=_data_at_home())
+    assert np.all(np.abs(act - go1.HOME_JOINTS) <= TINY.env.action_scale_rad + 1e-9)
+
+
+def _data_at_home():
+    import mujoco
+
+    m = go1.make_model("flat")
+    d = mujoco.MjData(m)
+    go1.reset_to_home(m, d)
+    return d
+
+
+def test_ppo_controller_is_deterministic(tiny_policy):
+    a, b = (runner.run(rl.PPOController(tiny_policy), runner.Scenario(duration_s=0.2, seed=1)) for _ in range(2))
+    pd.testing.assert_frame_equal(a.frame, b.frame)
+
+
+def test_ppo_controller_rejects_another_timestep(tiny_policy):
+    sc = runner.Scenario(duration_s=0.1, model=go1.ModelConfig(timestep_s=0.005), log_dt_s=0.02)
+    with pytest.raises(ValueError, match="timestep"):
+        runner.run(rl.PPOController(tiny_policy), sc)
+
+
+def test_missing_policy_says_how_to_make_one(tmp_path):
+    with pytest.raises(FileNotFoundError, match="python -m go1study.rl train"):
+        rl.PPOController(tmp_path / "nothing")
+
+
+def test_the_shipped_policy_loads_and_acts():
+    shipped = paths.POLICY_DIR / "ppo_tuned"
+    for name in POLICY_FILES:
+        assert (shipped / name).is_file(), f"{shipped / name} missing"
+    ctl = rl.PPOController()
+    assert ctl.policy_dir == shipped
+    assert ctl.obs_mean is not None and ctl.obs_mean.shape == (go1env.OBS_DIM,)
+    traj = runner.run(ctl, runner.Scenario(duration_s=0.5))
+    assert not traj.failed
+    meta = json.loads((shipped / "meta.json").read_text())
+    assert meta["total_timesteps"] >= rl.load_config(shipped).total_timesteps
+
+
+def test_cli_trains_a_preset(tmp_path):
+    rl.main(["train", "--preset", "paper", "--timesteps", "128", "--out", str(tmp_path), "--seed", "3"])
+    cfg = rl.load_config(tmp_path)
+    assert cfg == dataclasses.replace(rl.paper(), total_timesteps=128, seed=3)
+    assert json.loads((tmp_path / "meta.json").read_text())["seed"] == 3
+
+
+# --------------------------------------------------------------------------------------
+# Presets and validation
+# --------------------------------------------------------------------------------------
+def test_paper_preset_is_the_papers_ppo():
+    cfg = rl.paper()
+    assert (cfg.learning_rate, cfg.n_steps, cfg.clip_range, cfg.total_timesteps) == (5.9e-4, 128, 0.2, 1_000_000)
+    # Everything else is stable-baselines3's default.
+    sb3 = {"batch_size": 64, "n_epochs": 10, "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0, "vf_coef": 0.5,
+           "max_grad_norm": 0.5, "net_arch": (64, 64), "log_std_init": 0.0, "n_envs": 1}
+    assert {k: getattr(cfg, k) for k in sb3} == sb3
+
+
+def test_tuned_preset_trains_with_pushes_on_many_envs():
+    cfg = rl.tuned()
+    assert cfg.n_envs >= 8 and cfg.vec_env == "dummy"
+    assert cfg.env.push.enabled and cfg.env.push.max_force_n >= 150.0
+    assert cfg.batch_size <= cfg.n_steps * cfg.n_envs
+
+
+@pytest.mark.parametrize("preset", sorted(rl.PRESETS))
+def test_presets_are_ppo_configs(preset):
+    assert isinstance(rl.PRESETS[preset](), rl.PPOConfig)
+
+
+BAD = {
+    "timesteps zero": ({"total_timesteps": 0}, ValueError, "total_timesteps"),
+    "timesteps float": ({"total_timesteps": 1e6}, TypeError, "total_timesteps"),
+    "n_envs zero": ({"n_envs": 0}, ValueError, "n_envs"),
+    "vec_env unknown": ({"vec_env": "ray"}, ValueError, "vec_env"),
+    "learning rate zero": ({"learning_rate": 0.0}, ValueError, "learning_rate"),
+    "n_steps one": ({"n_steps": 1}, ValueError, "n_steps"),
+    "batch one": ({"batch_size": 1}, ValueError, "batch_size"),
+    "epochs zero": ({"n_epochs": 0}, ValueError, "n_epochs"),
+    "gamma above one": ({"gamma": 1.5}, ValueError, "gamma"),
+    "gae lambda negative": ({"gae_lambda": -0.1}, ValueError, "gae_lambda"),
+    "clip zero": ({"clip_range": 0.0}, ValueError, "clip_range"),
+    "entropy negative": ({"ent_coef": -0.01}, ValueError, "ent_coef"),
+    "seed negative": ({"seed": -1}, ValueError, "seed"),
+    "threads zero": ({"torch_threads": 0}, ValueError, "torch_threads"),
+    "empty net": ({"net_arch": ()}, ValueError, "net_arch"),
+    "net of floats": ({"net_arch": (64.0, 64)}, ValueError, "net_arch"),
+    "env not a config": ({"env": "flat"}, TypeError, "env"),
+}
+
+
+@pytest.mark.parametrize("fields, error, name", BAD.values(), ids=BAD.keys())
+def test_bad_ppo_config_names_the_field(fields, error, name):
+    with pytest.raises(error, match=rf"PPOConfig\.{name}"):
+        rl.PPOConfig(**fields)
+
+
+def test_train_rejects_a_non_config(tmp_path):
+    with pytest.raises(TypeError, match="PPOConfig"):
+        rl.train({"n_envs": 2}, tmp_path)
+
+
+def test_bench_train_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
+                          "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64"],
+                         capture_output=True, text=True, timeout=180, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert re.fullmatch(r"ratio train/raw: \d+\.\d\d", lines[-1]), lines[-1]
+    assert any(line.startswith("raw vec-env steps/s") for line in lines)
+    assert any(line.startswith("PPO training env steps/s") for line in lines)

@@ -508,6 +508,17 @@ def recovery_summary(traj: Trajectory, *, stable_s: float = 0.5, height_fraction
 # --------------------------------------------------------------------------------------
 # Sweeps and searches
 # --------------------------------------------------------------------------------------
+def _progress(items, **kw):
+    """A tqdm bar (the notebook widget where ipywidgets exists, text otherwise, without a warning)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from tqdm.auto import tqdm
+
+        return tqdm(items, **kw)
+
+
 def trial_row(spec: ControllerSpec, scenario: Scenario, traj: Trajectory) -> dict:
     """The columns every per-trial table starts with: who, what, and how it went."""
     return {"controller": spec.label, "seed": scenario.seed, "scene": scenario.scene.name,
@@ -531,11 +542,7 @@ def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, pro
     """
     specs, scenarios = list(specs), list(scenarios)
     pairs = [(s, sc) for s in specs for sc in scenarios]
-    it = pairs
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(pairs, desc="trials", unit="trial")
+    it = _progress(pairs, desc="trials", unit="trial") if progress else pairs
     rows = []
     for spec, sc in it:
         traj = run_cached(spec, sc)
@@ -612,11 +619,7 @@ def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], s
         ``(results, probes)``: one row per (controller, direction, seed), and one row per probe trial.
     """
     jobs = [(s, d, seed) for s in specs for d in directions for seed in seeds]
-    it = jobs
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(jobs, desc="bisections", unit="search")
+    it = _progress(jobs, desc="bisections", unit="search") if progress else jobs
     rows, probe_rows = [], []
     for spec, d, seed in it:
         r = max_push_force(spec, d, seed=seed, **kwargs)
@@ -672,6 +675,87 @@ def timeseries(trajs: Iterable[Trajectory], columns: Sequence[str] = ("vx", "vy"
     if not parts:
         raise ValueError("no trajectories given")
     return pd.concat(parts, ignore_index=True)
+
+
+#: One colour per controller in every figure.
+PALETTE = {"RL": "tab:blue", "MPC": "tab:orange", "stand": "tab:gray"}
+
+
+def palette(labels: Iterable[str]) -> dict[str, str]:
+    """:data:`PALETTE` for the given controller labels, other labels in matplotlib's cycle."""
+    labels = list(dict.fromkeys(labels))
+    return {c: PALETTE.get(c, f"C{i + 2}") for i, c in enumerate(labels)}
+
+
+def push_aligned(trajs: Iterable[Trajectory], *, baseline_s: float = 1.0) -> pd.DataFrame:
+    """Push trials on a common clock, with the signals the push figures show.
+
+    Columns: ``controller``, ``seed``, ``direction``, ``t_from_push_s`` (time
+    since the push start), ``push_end_s`` (its end on that clock), ``vx``, ``vy``,
+    ``v_along_mps`` (CoM velocity along the push axis), and ``deviation_m`` (CoM
+    position along the push axis minus its straight-line trend over the
+    ``baseline_s`` before the push, as in ``metrics.position_deviation``).
+    """
+    check_positive("baseline_s", baseline_s)
+    parts = []
+    for traj in trajs:
+        push = trial_push(traj)
+        direction = push_direction(push.force_n)
+        axis = direction[1]
+        f = traj.frame
+        t = f["t"].to_numpy()
+        pre = (t >= push.start_s - baseline_s) & (t < push.start_s)
+        if pre.sum() < 2:
+            raise ValueError(f"need two samples in the {baseline_s} s before the push at {push.start_s} s")
+        slope, icpt = np.polyfit(t[pre], f[axis].to_numpy()[pre], 1)
+        parts.append(pd.DataFrame({
+            "controller": traj.meta.get("label", "?"), "seed": traj.meta["seed"], "direction": direction,
+            "t_from_push_s": np.round(t - push.start_s, 6), "push_end_s": push.duration_s,
+            "vx": f["vx"].to_numpy(), "vy": f["vy"].to_numpy(), "v_along_mps": f[f"v{axis}"].to_numpy(),
+            "deviation_m": f[axis].to_numpy() - (slope * t + icpt)}))
+    if not parts:
+        raise ValueError("no trajectories given")
+    return pd.concat(parts, ignore_index=True)
+
+
+def plot_push_response(aligned: pd.DataFrame, *, directions: Sequence[str], before_s: float = 1.0,
+                       after_s: float = 2.5, paper_deviation: dict | None = None, force_n: float | None = None):
+    """Velocity along the push and position deviation through the push, one column per direction.
+
+    Lines are means over seeds, bands one standard deviation. ``paper_deviation``
+    (``{"+x": {"RL": 0.4, "MPC": 0.65}}``) draws the paper's deviations as dashed lines.
+
+    Returns:
+        The matplotlib figure.
+    """
+    import matplotlib.pyplot as plt
+    import seaborn as sns
+
+    fig, axes = plt.subplots(2, len(directions), figsize=(5.5 * len(directions), 6.5), sharex=True, squeeze=False)
+    window = aligned[(aligned["t_from_push_s"] >= -before_s) & (aligned["t_from_push_s"] <= after_s)]
+    colours = palette(aligned["controller"])
+    for j, d in enumerate(directions):
+        part = window[window["direction"] == d]
+        axis = d[1]
+        for i, (col, label) in enumerate([("v_along_mps", f"CoM v{axis} (m/s)"),
+                                          ("deviation_m", f"{axis} − pre-push trend (m)")]):
+            ax = axes[i, j]
+            if not part.empty:
+                ax.axvspan(0.0, float(part["push_end_s"].iloc[0]), color="tab:red", alpha=0.15, label="push")
+                sns.lineplot(data=part, x="t_from_push_s", y=col, hue="controller", palette=colours,
+                             errorbar="sd", ax=ax)
+            if col == "deviation_m" and paper_deviation and d in paper_deviation:
+                sign = 1.0 if d[0] == "+" else -1.0
+                for ctrl, value in paper_deviation[d].items():
+                    ax.axhline(sign * value, color=colours.get(ctrl, PALETTE.get(ctrl, "k")), linestyle="--",
+                               label=f"paper {ctrl}: {value:g}")
+            title = f"push along {d.replace('-', '−')}" + (f", {force_n:g} N" if force_n else "")
+            ax.set(xlabel="time since the push starts (s)", ylabel=label,
+                   title=f"{title}: {'velocity' if i == 0 else 'position deviation'}")
+            if ax.get_legend() is not None:
+                ax.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    return fig
 
 
 def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
@@ -780,6 +864,44 @@ def mean_std(frame: pd.DataFrame, by: str | list[str], columns: Sequence[str]) -
         parts.append(g[c].std().rename(f"{c}_std"))
     parts.append(g.size().rename("n"))
     return pd.concat(parts, axis=1).reset_index()
+
+
+def summary_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[str] = ("controller",),
+                  order: dict[str, Sequence] | None = None) -> pd.DataFrame:
+    """Mean ± std (n) of ``columns`` per group, formatted (:func:`fmt_mean_std`), in a given order.
+
+    Args:
+        trials: a per-trial table.
+        columns: the numeric columns to summarize.
+        by: the grouping columns.
+        order: for some of ``by``, the order of their values (e.g. ``{"direction": ["+x", "-x"]}``);
+            other groups keep their order of appearance.
+    """
+    by = list(by)
+    missing = [c for c in [*by, *columns] if c not in trials.columns]
+    if missing:
+        raise ValueError(f"trials lacks columns {missing}; has {list(trials.columns)}")
+    out = trials.groupby(by, sort=False)[list(columns)].agg(fmt_mean_std)
+    out["n"] = trials.groupby(by, sort=False).size()
+    if order:
+        keys = []
+        for level in by:
+            seen = list(dict.fromkeys(trials[level]))
+            wanted = [v for v in order.get(level, seen) if v in seen]
+            keys.append(wanted + [v for v in seen if v not in wanted])
+        idx = pd.MultiIndex.from_product(keys, names=by) if len(by) > 1 else pd.Index(keys[0], name=by[0])
+        out = out.reindex([i for i in idx if i in out.index])
+    return out
+
+
+def rl_minus_mpc(trials: pd.DataFrame, column: str, *, by: str = "direction", rl: str = "RL",
+                 mpc: str = "MPC") -> pd.Series:
+    """Mean ``column`` of RL minus that of MPC per ``by`` group, over finite values (a paper-style difference)."""
+    finite = trials[np.isfinite(trials[column].astype(float))]
+    means = finite.groupby([by, "controller"])[column].mean().unstack()
+    groups = list(dict.fromkeys(trials[by]))
+    means = means.reindex(index=groups, columns=[rl, mpc])
+    return (means[rl] - means[mpc]).rename(f"{column}: {rl} − {mpc}")
 
 
 def fmt_mean_std(values, digits: int = 3) -> str:

@@ -473,3 +473,31 @@ def test_claims_cover_every_paper_row_and_name_existing_tables():
     mp = ex.PAPER["max_push_n"]
     assert {c.id: c.op for c in ex.CLAIMS if c.id.startswith("5")} == {"5a": ">", "5b": ">", "5c": "<", "5d": "<"}
     assert mp["RL"]["-x"] == 950.0 and ex.PAPER["cot"] == {"RL": 1.768, "MPC": 2.993}
+
+
+def test_push_aligned_removes_the_pre_push_trend_and_plots(cache):
+    t = np.round(np.arange(0, 4.0, 0.02), 2)
+    push = runner.push_along("+x", force_n=150.0, start_s=2.0, duration_s=0.2)
+    x = 0.5 * t + np.where(t >= 2.0, 0.1, 0.0)  # walks at 0.5 m/s, jumps 0.1 m forward at the push
+    traj = _fake_traj(pd.DataFrame({"t": t, "x": x, "vx": 0.5}), push=push)
+    aligned = ex.push_aligned([traj])
+    assert aligned.loc[aligned["t_from_push_s"] < 0, "deviation_m"].abs().max() < 1e-9
+    assert aligned.loc[aligned["t_from_push_s"] > 0, "deviation_m"].to_numpy() == pytest.approx(0.1)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = ex.plot_push_response(aligned, directions=["+x", "-x"], paper_deviation={"+x": {"RL": 0.4}})
+    assert len(fig.axes) == 4 and all(ax.get_xlabel() and ax.get_ylabel() for ax in fig.axes)
+
+
+def test_summary_table_orders_groups_and_rl_minus_mpc():
+    trials = pd.DataFrame({"controller": ["MPC", "RL", "MPC", "RL"], "direction": ["-x", "-x", "+x", "+x"],
+                           "settling_time_s": [1.0, 1.5, 0.8, np.inf]})
+    table = ex.summary_table(trials, ["settling_time_s"], by=["direction", "controller"],
+                             order={"direction": ["+x", "-x"], "controller": ["RL", "MPC"]})
+    assert list(table.index) == [("+x", "RL"), ("+x", "MPC"), ("-x", "RL"), ("-x", "MPC")]
+    assert table.loc[("+x", "RL"), "settling_time_s"] == "∞ (n=1)" and (table["n"] == 1).all()
+    diff = ex.rl_minus_mpc(trials, "settling_time_s")
+    assert diff["-x"] == pytest.approx(0.5) and np.isnan(diff["+x"])
+    with pytest.raises(ValueError, match="lacks columns"):
+        ex.summary_table(trials, ["cot"])

@@ -1,0 +1,172 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 06 · Sideways pushes (−y and +y)
+#
+# **What you will learn.** How each controller rejects a sideways push of 150 N for 0.2 s at the
+# trunk's centre of mass, to its right (−y) and to its left (+y), while walking along +x at 0.5 m/s.
+# The paper shows −y and reports +y as "very similar": the robot under RL recovers 0.33 s sooner,
+# while under MPC its lateral velocity deviates less. Notebook 05 did the same along x; the
+# definitions of overshoot and settling time are the same and are quoted again beside the numbers.
+#
+# **How long it takes.** An estimate for a 2-core machine: 2 directions × 5 seeds, each trial about
+# 8 s (the push comes 4 to 6 s into the walk, then 3 s are watched). PPO (about 30× real time) needs
+# seconds; MPC (about 0.5× real time) about 3 minutes; the videos about half a minute: **about 4
+# minutes** (estimate). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`):
+# 1 seed, a push at about 0.5 s, 1.5 s trials, a smaller planner; well under a minute.
+
+# %% tags=["parameters"]
+from go1study import experiments, fastmode
+
+FAST = fastmode.is_fast()
+SEEDS = fastmode.pick([0, 1, 2, 3, 4], [0])
+DIRECTIONS = ("-y", "+y")
+#: The paper's push: 150 N for 0.2 s, world frame, at the trunk's centre of mass.
+FORCE_N = 150.0
+PUSH_DURATION_S = 0.2
+#: The push starts at a seed-dependent time in [EARLIEST_S, EARLIEST_S + SPREAD_S] (s), the same for both
+#: controllers; AFTER_PUSH_S of walking are watched after it ends.
+EARLIEST_S = fastmode.pick(4.0, 0.5)
+SPREAD_S = fastmode.pick(2.0, 0.2)
+AFTER_PUSH_S = fastmode.pick(3.0, 0.8)
+#: Settling band (m/s) around the pre-push velocity; the other push-response settings are
+#: experiments.PUSH_RESPONSE.
+BAND_MPS = experiments.PUSH_RESPONSE["band"]
+#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+MPC_PLANNER = experiments.study_planner()
+#: Videos around the push: frame rate and size in pixels (width, height).
+VIDEO_FPS = fastmode.pick(20, 5)
+VIDEO_SIZE = fastmode.pick((320, 240), (96, 72))
+
+# %%
+import functools
+
+import matplotlib.pyplot as plt
+import mediapy as media
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from IPython.display import Markdown, display
+
+sns.set_theme(style="whitegrid")
+CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+PAPER = experiments.PAPER
+
+# %% [markdown]
+# ## The trials
+#
+# `experiments.push_scenario(seed, direction, ...)` is the standardized walk with one push. Its
+# start is drawn from the seed (`experiments.push_time`), so both controllers get the same push at
+# the same moment, and each seed a different moment of the gait cycle.
+
+# %%
+scenarios = [experiments.push_scenario(seed, d, force_n=FORCE_N, duration_push_s=PUSH_DURATION_S, duration_s=0.0,
+                                       earliest_s=EARLIEST_S, spread_s=SPREAD_S, after_push_s=AFTER_PUSH_S)
+             for d in DIRECTIONS for seed in SEEDS]
+pd.DataFrame([{"seed": sc.seed, "direction": experiments.push_direction(sc.pushes[0].force_n),
+               "push_start_s": sc.pushes[0].start_s, "push_end_s": sc.pushes[0].end_s,
+               "trial_length_s": sc.duration_s} for sc in scenarios])
+
+# %%
+trajectories = []
+trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
+                           summarize=functools.partial(experiments.push_summary, band_mps=BAND_MPS))
+path = experiments.write_results("push_y", trials, config={
+    "seeds": SEEDS, "directions": DIRECTIONS, "force_n": FORCE_N, "push_duration_s": PUSH_DURATION_S,
+    "earliest_s": EARLIEST_S, "spread_s": SPREAD_S, "after_push_s": AFTER_PUSH_S,
+    "push_response": {**experiments.PUSH_RESPONSE, "band": BAND_MPS}, "controllers": CONTROLLERS})
+print(f"wrote {len(trials)} trials to {path}")
+trials[["controller", "direction", "seed", "push_start_s", "position_deviation_m", "velocity_overshoot_mps",
+        "settling_time_s", "failed_after_push", "recovered"]].round(3)
+
+# %% [markdown]
+# ## Overshoot and settling time: the definitions
+#
+# The paper does not define them. Ours, verbatim from `metrics.push_response`'s docstring (here
+# `v` is the CoM velocity along the push axis, vy for these pushes):
+
+# %%
+settings = experiments.PUSH_RESPONSE
+display(Markdown(experiments.push_definitions().replace("``", "`") + "\n\n" +
+                 f"Settings: `band` = {BAND_MPS} m/s, `smooth_s` = {settings['smooth_s']} s, "
+                 f"`window_s` = {settings['window_s']} s (cut to the data after the push), `baseline_s` = "
+                 f"{settings['baseline_s']} s. **Position deviation** (m) = peak |y − its straight-line trend "
+                 "over the `baseline_s` before the push| from the push start to the end of the window."))
+
+# %% [markdown]
+# ## Results across seeds
+#
+# Mean ± standard deviation over seeds; a settling time of ∞ means the velocity was still outside
+# the band at the end of the window (counted, and left out of the mean).
+
+# %%
+labels = [c.label for c in CONTROLLERS]
+summary = experiments.summary_table(trials, ["position_deviation_m", "velocity_overshoot_mps", "settling_time_s"],
+                                    by=["direction", "controller"],
+                                    order={"direction": DIRECTIONS, "controller": labels})
+summary["falls after the push"] = trials.groupby(["direction", "controller"])["failed_after_push"].sum()
+summary["paper"] = ["recovers 0.33 s sooner" if c == "RL" else "smaller vy deviation" for _, c in summary.index]
+summary
+
+# %% [markdown]
+# The paper's comparison as differences, mean RL minus mean MPC (finite settling times only): it
+# reports a settling time 0.33 s shorter under RL (−0.33 s) and a smaller lateral-velocity deviation
+# under MPC (a positive overshoot difference).
+
+# %%
+diff = pd.concat([experiments.rl_minus_mpc(trials, "settling_time_s").rename("ours: settling RL − MPC (s)"),
+                  experiments.rl_minus_mpc(trials, "velocity_overshoot_mps").rename("ours: vy overshoot RL − MPC (m/s)")],
+                 axis=1)
+diff["paper: settling RL − MPC (s)"] = -PAPER["push_y_settling_advantage_rl_s"]
+diff["paper: vy overshoot RL − MPC"] = "> 0"
+diff.round(3)
+
+# %% [markdown]
+# ## Through the push
+#
+# Velocity along the push (top) and position deviation from the pre-push trend (bottom), mean over
+# seeds with a band of one standard deviation, on a clock that starts with the push. The red band
+# is the push. The paper gives no numbers for these curves.
+
+# %%
+aligned = experiments.push_aligned(trajectories)
+fig = experiments.plot_push_response(aligned, directions=DIRECTIONS, after_s=AFTER_PUSH_S, force_n=FORCE_N)
+plt.show()
+
+# %% [markdown]
+# ## Videos
+#
+# The first seed's −y push for each controller, from half a second before the push to 1.5 s after it
+# (the red arrow is the push).
+
+# %%
+width, height = VIDEO_SIZE
+videos = {}
+for traj in trajectories:
+    push = experiments.trial_push(traj)
+    if traj.meta["seed"] == SEEDS[0] and experiments.push_direction(push.force_n) == DIRECTIONS[0]:
+        videos[traj.meta["label"]] = experiments.video(traj, fps=VIDEO_FPS, width=width, height=height,
+                                                       start_s=push.start_s - 0.5,
+                                                       duration_s=fastmode.pick(2.2, 0.4))
+media.show_videos(videos, fps=VIDEO_FPS)
+
+# %% [markdown]
+# ## Try it
+#
+# 1. Raise the push to `FORCE_N = 250.0` (near the paper's RL limit along ±y). Predict first: which
+#    controller falls, and does the lateral deviation grow in proportion to the force?
+# 2. Narrow the settling band, `BAND_MPS = 0.05`.
+#    Which settling times grow most, and why does the trot's stride-by-stride oscillation matter here?
+# 3. Compare `+y` with `−y` in the summary. The robot is left-right symmetric: is the difference between
+#    the two directions smaller than the spread across seeds? If not, what in the gait could break the
+#    symmetry?

@@ -399,9 +399,13 @@ def sweep_planner(base: plannerlib.PlannerConfig, grid: Mapping[str, Sequence], 
     jobs = [(values, cfg, int(seed)) for values, cfg in points for seed in seeds]
     it = jobs
     if progress:
-        from tqdm.auto import tqdm
+        import warnings
 
-        it = tqdm(jobs, desc="planner sweep", unit="trial")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # tqdm.auto warns where ipywidgets is missing
+            from tqdm.auto import tqdm
+
+            it = tqdm(jobs, desc="planner sweep", unit="trial")
     rows = []
     for i, (values, cfg, seed) in enumerate(it):
         spec = experiments.mpc(cfg, label=sweep_label(values))

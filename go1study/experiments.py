@@ -630,6 +630,28 @@ def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], s
     return pd.DataFrame(rows), pd.DataFrame(probe_rows)
 
 
+def monotonicity_violations(probes: pd.DataFrame) -> pd.DataFrame:
+    """Searches whose probes contradict bisection's assumption: a force survived above one that failed.
+
+    Args:
+        probes: the probe table of :func:`max_push_sweep`.
+
+    Returns:
+        One row per offending (controller, direction, seed): the smallest failed force and the largest
+        survived one above it. Empty when every search was monotone.
+    """
+    rows = []
+    for (ctrl, d, seed), g in probes.groupby(["controller", "direction", "seed"], sort=False):
+        failed = g.loc[~g["survived"].astype(bool), "force_n"]
+        if failed.empty:
+            continue
+        above = g.loc[g["survived"].astype(bool) & (g["force_n"] > failed.min()), "force_n"]
+        if not above.empty:
+            rows.append({"controller": ctrl, "direction": d, "seed": seed, "failed_at_n": float(failed.min()),
+                         "survived_at_n": float(above.max())})
+    return pd.DataFrame(rows, columns=["controller", "direction", "seed", "failed_at_n", "survived_at_n"])
+
+
 def first_failing_push(spec: ControllerSpec, direction: str, forces_n: Sequence[float], *, seed: int = 0,
                        **scenario_kwargs) -> tuple[Scenario, Trajectory]:
     """Push with each force in turn (ascending) until the robot fails after the push.

@@ -501,3 +501,12 @@ def test_summary_table_orders_groups_and_rl_minus_mpc():
     assert diff["-x"] == pytest.approx(0.5) and np.isnan(diff["+x"])
     with pytest.raises(ValueError, match="lacks columns"):
         ex.summary_table(trials, ["cot"])
+
+
+def test_monotonicity_violations():
+    probes = pd.DataFrame({"controller": ["A"] * 3 + ["B"] * 3, "direction": "+x", "seed": 0,
+                           "force_n": [0.0, 600.0, 300.0, 0.0, 600.0, 300.0],
+                           "survived": [True, False, True, True, True, False]})
+    bad = ex.monotonicity_violations(probes)
+    assert list(bad["controller"]) == ["B"] and bad["survived_at_n"].iloc[0] == 600.0
+    assert ex.monotonicity_violations(probes[probes["controller"] == "A"]).empty

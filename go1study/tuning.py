@@ -295,6 +295,7 @@ def tune_ppo(n_trials: int, timesteps_per_trial: int, *, storage: str | None = N
         ev = evaluate_policy(out, seeds=eval_seeds, duration_s=eval_duration_s)
         curve = pd.read_csv(out / "learning_curve.csv")
         trial.set_user_attr("policy_dir", str(out))
+        trial.set_user_attr("effective_batch_size", cfg.batch_size)  # after clipping to the rollout size
         trial.set_user_attr("mean_vx_mps", float(ev["mean_vx_mps"].mean()))
         trial.set_user_attr("vy_variance", float(ev["vy_variance"].mean()))
         trial.set_user_attr("falls", int(ev["fell"].sum()))

@@ -276,16 +276,27 @@ def push_time(seed: int, *, earliest_s: float = 4.0, spread_s: float = 2.0) -> f
     return float(np.round(earliest_s + spread_s * rng.random(), 2))
 
 
+#: The study logs every physics step (s). With the runner's default 0.02 s, every log row of the PPO
+#: policy falls on a control instant (its targets change every 0.02 s), where the torque has just
+#: jumped toward the new target: power and torque statistics sampled there alone are far from their
+#: averages over the hold (the positive power of a walk came out about 5x too small).
+STUDY_LOG_DT_S = 0.01
+
+
 def walk_scenario(seed: int, *, duration_s: float = 20.0, scene: go1.SceneConfig | str = "flat",
-                  command_vx_mps: float = 0.5, pushes=()) -> Scenario:
-    """The standardized task: walk along +x at ``command_vx_mps`` for ``duration_s`` seconds."""
+                  command_vx_mps: float = 0.5, pushes=(), log_dt_s: float = STUDY_LOG_DT_S) -> Scenario:
+    """The standardized task: walk along +x at ``command_vx_mps`` for ``duration_s`` seconds.
+
+    Logged every ``log_dt_s`` (default :data:`STUDY_LOG_DT_S`, every physics step).
+    """
     return Scenario(scene=scene if isinstance(scene, go1.SceneConfig) else go1.scene(scene), duration_s=duration_s,
-                    command_vx_mps=command_vx_mps, seed=seed, pushes=tuple(pushes))
+                    command_vx_mps=command_vx_mps, seed=seed, pushes=tuple(pushes), log_dt_s=log_dt_s)
 
 
 def push_scenario(seed: int, direction: str, *, force_n: float = 150.0, duration_push_s: float = 0.2,
                   duration_s: float = 10.0, earliest_s: float = 4.0, spread_s: float = 2.0,
-                  after_push_s: float = 2.5, scene: go1.SceneConfig | str = "flat") -> Scenario:
+                  after_push_s: float = 2.5, scene: go1.SceneConfig | str = "flat",
+                  log_dt_s: float = STUDY_LOG_DT_S) -> Scenario:
     """The paper's push trial: walk, then one push along ``direction`` at the seed's push time.
 
     Args:
@@ -298,13 +309,14 @@ def push_scenario(seed: int, direction: str, *, force_n: float = 150.0, duration
         earliest_s, spread_s: the push starts uniformly in ``[earliest_s, earliest_s + spread_s]``.
         after_push_s: simulated time kept after the push ends (s).
         scene: the ground.
+        log_dt_s: logging period (s), default :data:`STUDY_LOG_DT_S`.
     """
     check_choice("direction", direction, PUSH_DIRECTIONS)
     check_positive("after_push_s", after_push_s)
     start = push_time(seed, earliest_s=earliest_s, spread_s=spread_s)
     push = push_along(direction, force_n=force_n, start_s=start, duration_s=duration_push_s)
     length = max(duration_s, round(start + duration_push_s + after_push_s, 6))
-    return walk_scenario(seed, duration_s=length, scene=scene, pushes=(push,))
+    return walk_scenario(seed, duration_s=length, scene=scene, pushes=(push,), log_dt_s=log_dt_s)
 
 
 # --------------------------------------------------------------------------------------
@@ -418,20 +430,44 @@ def cot_summary(traj: Trajectory, *, after_s: float = 0.0) -> dict:
     * ``cot_model_mass``: the same with the model's own mass (``model_mass_kg``);
     * ``cot_abs``: |τ·q̇| instead of max(0, τ·q̇), m = 12.0 kg.
 
-    Power is summed over the logged samples (every ``log_dt_s``), d is the net
-    horizontal CoM displacement over ``t >= after_s``.
+    Power is summed over the logged samples (every ``log_dt_s``: log every physics step, as
+    :func:`walk_scenario` does by default, or the sum sees only some phases of the control
+    period), d is the net horizontal CoM displacement over ``t >= after_s``.
     """
     f = traj.frame
     mass = float(traj.meta["model_mass_kg"])
     g = f[f["t"] >= after_s]
     distance = metrics.distance_travelled(g["x"], g["y"]) if len(g) >= 2 else 0.0
-    out = {"distance_m": distance, "model_mass_kg": mass, "paper_mass_kg": metrics.PAPER_MASS_KG}
+    energy = cumulative_energy(g)["energy_j"].iloc[-1] if len(g) >= 2 else 0.0
+    span = float(g["t"].iloc[-1] - g["t"].iloc[0]) if len(g) >= 2 else 0.0
+    out = {"distance_m": distance, "model_mass_kg": mass, "paper_mass_kg": metrics.PAPER_MASS_KG,
+           "positive_energy_j": float(energy), "mean_positive_power_w": float(energy / span) if span > 0 else np.nan,
+           "mean_vx_mps": float(g["vx"].mean()) if len(g) else np.nan}
     if distance <= 0.05:
         return out | {"cot_paper": np.nan, "cot_model_mass": np.nan, "cot_abs": np.nan}
     out["cot_paper"] = metrics.trajectory_cost_of_transport(f, after_s=after_s)
     out["cot_model_mass"] = metrics.trajectory_cost_of_transport(f, mass_kg=mass, after_s=after_s)
     out["cot_abs"] = metrics.trajectory_cost_of_transport(f, positive_only=False, after_s=after_s)
     return out
+
+
+def cumulative_energy(frame: pd.DataFrame, *, positive_only: bool = True) -> pd.DataFrame:
+    """Actuator energy done so far (J) at each row: ``t``, ``distance_m`` (from the first row) and ``energy_j``.
+
+    Power is Σ_j max(0, τ_j·q̇_j) (or |τ_j·q̇_j|) at each logged sample, held for one log period,
+    as in :func:`go1study.metrics.mechanical_energy`; its slope against distance is CoT × m g.
+    """
+    tau = frame[[c for c in frame.columns if c.startswith("tau_")]].to_numpy()
+    qd = frame[[c for c in frame.columns if c.startswith("dq_")]].to_numpy()
+    if tau.shape[1] == 0 or tau.shape != qd.shape:
+        raise ValueError("frame needs matching tau_* and dq_* columns (a runner Trajectory.frame)")
+    t = frame["t"].to_numpy()
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    power = tau * qd
+    power = np.maximum(power, 0.0) if positive_only else np.abs(power)
+    x, y = frame["x"].to_numpy(), frame["y"].to_numpy()
+    # Energy up to and including each sample, as the metric sums it: sample k covers [t_k, t_k + dt).
+    return pd.DataFrame({"t": t, "distance_m": np.hypot(x - x[0], y - y[0]), "energy_j": np.cumsum(power.sum(axis=1)) * dt})
 
 
 _KIND_PART = {"abduction": "hip", "hip": "thigh", "knee": "calf"}

@@ -189,6 +189,8 @@ def test_push_scenario_watches_after_the_push(direction):
     assert push.magnitude_n == pytest.approx(150.0) and push.duration_s == 0.2
     assert sc.duration_s == pytest.approx(push.end_s + 0.8)
     assert ex.push_direction(push.force_n) == direction
+    # Logged every physics step, so that power and torque are not sampled at control instants only.
+    assert sc.log_dt_s == ex.STUDY_LOG_DT_S == sc.model.timestep_s == ex.walk_scenario(0).log_dt_s
     # The same seed gives every controller the same push.
     assert ex.push_scenario(2, direction, duration_s=0.0, earliest_s=0.5, spread_s=0.2).pushes[0].start_s == \
         push.start_s
@@ -510,3 +512,13 @@ def test_monotonicity_violations():
     bad = ex.monotonicity_violations(probes)
     assert list(bad["controller"]) == ["B"] and bad["survived_at_n"].iloc[0] == 600.0
     assert ex.monotonicity_violations(probes[probes["controller"] == "A"]).empty
+
+
+def test_cumulative_energy_ends_at_the_metric_energy():
+    t = np.arange(0, 2.0, 0.02)
+    frame = pd.DataFrame({"t": t, "x": 0.5 * t, "y": 0.0, "tau_FL_calf": 2.0, "dq_FL_calf": np.where(t < 1, 3.0, -3.0)})
+    energy = ex.cumulative_energy(frame)
+    expected = metrics.mechanical_energy(frame[["tau_FL_calf"]], frame[["dq_FL_calf"]], 0.02)
+    assert energy["energy_j"].iloc[-1] == pytest.approx(expected) and energy["distance_m"].iloc[-1] == pytest.approx(
+        0.5 * t[-1])
+    assert ex.cumulative_energy(frame, positive_only=False)["energy_j"].iloc[-1] == pytest.approx(2 * expected)

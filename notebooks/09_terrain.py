@@ -1,0 +1,173 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 09 · Slippery and uneven ground
+#
+# **What you will learn.** How the two controllers cope with ground they were not designed for: a
+# slippery floor (foot friction 0.2 instead of 0.6) and uneven terrain (a seeded fractal
+# heightfield). The paper tested only RL, trained on the standard floor: on the slippery floor it
+# travelled a shorter distance, accelerated slowly and did not reach 0.5 m/s; on uneven terrain it
+# travelled even less and its x and y fluctuated. We run both controllers. Note the asymmetry: the
+# planner's internal model contains the same ground (its friction and heightfield), while the
+# policy only ever saw the flat floor.
+#
+# **How long it takes.** An estimate for a 2-core machine: 3 scenes × 5 seeds × 20 s per controller;
+# the flat walks are those of notebook 04 and come from the cache if it ran. PPO (about 30× real
+# time) needs about 10 s; MPC (about 0.5× real time) about 7 minutes for the two new scenes (3.5 more
+# without notebook 04's cache); the images and videos about a minute: **about 8 minutes**
+# (estimate). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+
+# %% tags=["parameters"]
+from go1study import experiments, fastmode
+from go1study import model as go1
+
+FAST = fastmode.is_fast()
+SEEDS = fastmode.pick([0, 1, 2, 3, 4], [0])
+DURATION_S = fastmode.pick(20.0, 2.0)
+WARMUP_S = fastmode.pick(2.0, 0.5)
+#: Foot friction of the slippery floor (the authors used 0.1 to 0.3) and the height of the uneven
+#: terrain's bumps, peak to valley (m).
+SLIPPERY_FRICTION = 0.2
+TERRAIN_AMPLITUDE_M = 0.05
+SCENES = {
+    "flat": go1.scene("flat"),
+    "slippery": go1.scene("slippery", foot_friction=SLIPPERY_FRICTION),
+    "uneven": go1.scene("uneven", terrain_amplitude_m=TERRAIN_AMPLITUDE_M),
+}
+#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+MPC_PLANNER = experiments.study_planner()
+#: Images and videos: size in pixels (width, height), video length (simulated s) and frame rate.
+IMAGE_SIZE = fastmode.pick((320, 240), (96, 72))
+VIDEO_S = fastmode.pick(5.0, 0.4)
+VIDEO_FPS = fastmode.pick(20, 5)
+
+# %%
+import functools
+
+import matplotlib.pyplot as plt
+import mediapy as media
+import mujoco
+import pandas as pd
+import seaborn as sns
+
+from go1study import render
+
+sns.set_theme(style="whitegrid")
+CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+width, height = IMAGE_SIZE
+
+# %% [markdown]
+# ## The three grounds
+#
+# Each scene with the robot in its home pose, from the follow camera, and its settings:
+
+# %%
+images = {}
+for name, scene in SCENES.items():
+    scene_model = go1.make_model(scene)
+    scene_data = mujoco.MjData(scene_model)
+    go1.reset_to_home(scene_model, scene_data)
+    images[name] = render.render_state(scene_model, scene_data, width=width, height=height)
+media.show_images(images)
+pd.DataFrame([vars(s) for s in SCENES.values()]).set_index("name")
+
+# %% [markdown]
+# ## Run
+#
+# The standardized walk on each ground, for every seed; one summary row per trial (see
+# `experiments.walk_summary`). `distance_m` is the net horizontal displacement of the CoM over the
+# whole walk; `mean_vx_mps` and `vy_variance` leave out the first `WARMUP_S` seconds.
+
+# %%
+scenarios = [experiments.walk_scenario(seed, duration_s=DURATION_S, scene=scene)
+             for scene in SCENES.values() for seed in SEEDS]
+trajectories = []
+trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
+                           summarize=functools.partial(experiments.walk_summary, after_s=WARMUP_S))
+path = experiments.write_results("terrain", trials, config={
+    "seeds": SEEDS, "duration_s": DURATION_S, "warmup_s": WARMUP_S, "scenes": SCENES, "controllers": CONTROLLERS})
+print(f"wrote {len(trials)} trials to {path}")
+trials[["controller", "scene", "seed", "failed", "failure_time_s", "distance_m", "mean_vx_mps", "vy_variance",
+        "yaw_drift_deg"]].round(3)
+
+# %% [markdown]
+# ## Across seeds
+#
+# Mean ± standard deviation over seeds, and the number of trials with a failure (a non-foot part
+# of the robot touched the ground at some point). The paper's statements are qualitative (RL only):
+# shorter distance on slippery than on flat, even shorter on uneven, and more x/y fluctuation.
+
+# %%
+labels = [c.label for c in CONTROLLERS]
+summary = experiments.summary_table(trials, ["distance_m", "mean_vx_mps", "vy_variance", "yaw_drift_deg"],
+                                    by=["scene", "controller"], order={"scene": list(SCENES), "controller": labels})
+summary["failures"] = trials.groupby(["scene", "controller"])["failed"].sum()
+summary["paper (RL only)"] = [{"flat": "reference", "slippery": "shorter distance, < 0.5 m/s",
+                               "uneven": "even shorter, x/y fluctuate"}[s] if c == "RL" else "not tested"
+                              for s, c in summary.index]
+summary
+
+# %%
+colours = experiments.palette(labels)
+fig, ax = plt.subplots(figsize=(8, 4))
+sns.barplot(data=trials, x="scene", y="distance_m", hue="controller", order=list(SCENES), palette=colours,
+            errorbar="sd", capsize=0.1, ax=ax)
+ax.axhline(experiments.PAPER["command_vx_mps"] * DURATION_S, color="k", linestyle="--",
+           label=f"0.5 m/s × {DURATION_S:g} s")
+ax.set(xlabel="ground", ylabel="distance travelled (m)", title=f"Distance in a {DURATION_S:g} s walk per ground "
+       "(mean ± std over seeds)")
+ax.legend(fontsize="small")
+plt.show()
+
+# %% [markdown]
+# ## Over time
+#
+# Position and velocity of the CoM on each ground (mean over seeds, band: one standard deviation).
+# The dashed line is the commanded 0.5 m/s.
+
+# %%
+long = experiments.timeseries(trajectories, ["x", "y", "vx", "vy"])
+fig, axes = plt.subplots(3, len(SCENES), figsize=(5 * len(SCENES), 9), sharex=True, sharey="row", squeeze=False)
+for j, name in enumerate(SCENES):
+    part = long[long["scene"] == name]
+    for i, (col, ylabel) in enumerate([("x", "CoM x (m)"), ("vx", "CoM vx (m/s)"), ("vy", "CoM vy (m/s)")]):
+        ax = axes[i, j]
+        sns.lineplot(data=part, x="t", y=col, hue="controller", palette=colours, errorbar="sd", ax=ax,
+                     legend=(i == 0 and j == 0))
+        if col == "vx":
+            ax.axhline(experiments.PAPER["command_vx_mps"], color="k", linestyle="--")
+        ax.set(xlabel="time (s)", ylabel=ylabel, title=f"{name}: {ylabel.split(' (')[0]}")
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## Videos on the uneven terrain
+#
+# The first seed of each controller, from the end of the start-up.
+
+# %%
+videos = {traj.meta["label"]: experiments.video(traj, fps=VIDEO_FPS, width=width, height=height,
+                                                start_s=min(WARMUP_S, DURATION_S - VIDEO_S), duration_s=VIDEO_S)
+          for traj in trajectories if traj.meta["scenario"]["scene"]["name"] == "uneven"
+          and traj.meta["seed"] == SEEDS[0]}
+media.show_videos(videos, fps=VIDEO_FPS)
+
+# %% [markdown]
+# ## Try it
+#
+# 1. Make the floor slipperier, `SLIPPERY_FRICTION = 0.1`. Predict first: which controller loses more
+#    distance, and does the planner's knowledge of the friction help it?
+# 2. Double the bumps, `TERRAIN_AMPLITUDE_M = 0.10`. At what height do the failures start, and do
+#    they come from the trunk or from a leg touching the ground (see `failure_reason` in `trials`)?
+# 3. Change the terrain's seed, `go1.scene("uneven", terrain_seed=1, ...)`. Is the distance on uneven
+#    ground a property of the controller, or of the particular heightfield?

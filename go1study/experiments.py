@@ -366,15 +366,25 @@ def walk_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
 PUSH_RESPONSE = {"band": 0.1, "smooth_s": 0.2, "window_s": 2.0, "baseline_s": 1.0}
 
 
-def push_definitions() -> str:
-    """The overshoot and settling-time definitions, verbatim from ``metrics.push_response``'s docstring."""
-    doc = metrics.push_response.__doc__ or ""
-    m = re.search(r"Definitions[^\n]*\n(.*?)\n\s*Returns:", doc, flags=re.S)
-    if not m:
-        raise RuntimeError("metrics.push_response's docstring lost its 'Definitions' section")
+def _doc_section(func, heading: str) -> str:
+    """The bullet list under ``heading:`` in ``func``'s docstring, up to the next section."""
     import textwrap
 
+    doc = func.__doc__ or ""
+    m = re.search(rf"{heading}[^\n]*\n(.*?)(?:\n\s*(?:Returns|Args):|\Z)", doc, flags=re.S)
+    if not m:
+        raise RuntimeError(f"{func.__qualname__}'s docstring lost its '{heading}' section")
     return textwrap.dedent(m.group(1)).strip()
+
+
+def push_definitions() -> str:
+    """The overshoot and settling-time definitions, verbatim from ``metrics.push_response``'s docstring."""
+    return _doc_section(metrics.push_response, "Definitions")
+
+
+def recovery_definitions() -> str:
+    """The fall and recovery definitions, verbatim from :func:`recovery_summary`'s docstring."""
+    return _doc_section(recovery_summary, "Definitions")
 
 
 def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: float | None = None,
@@ -493,6 +503,13 @@ def joint_usage(frame: pd.DataFrame, *, after_s: float = 0.0) -> dict:
         total = sum(out[f"{prefix}_{k}_{unit}"] for k in _KIND_PART)
         out[f"knee_{what}_share"] = out[f"{prefix}_knee_{unit}"] / total if total > 0 else np.nan
     return out
+
+
+def joint_usage_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
+    """:func:`joint_usage` of a trial: from the push start when it has a push, else from ``after_s``."""
+    pushes = traj.meta["scenario"]["pushes"]
+    start = trial_push(traj).start_s if pushes else after_s
+    return {"window_start_s": start, **joint_usage(traj.frame, after_s=start)}
 
 
 def recovery_summary(traj: Trajectory, *, stable_s: float = 0.5, height_fraction: float = 0.7,

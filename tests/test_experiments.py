@@ -522,3 +522,15 @@ def test_cumulative_energy_ends_at_the_metric_energy():
     assert energy["energy_j"].iloc[-1] == pytest.approx(expected) and energy["distance_m"].iloc[-1] == pytest.approx(
         0.5 * t[-1])
     assert ex.cumulative_energy(frame, positive_only=False)["energy_j"].iloc[-1] == pytest.approx(2 * expected)
+
+
+def test_recovery_definitions_are_the_docstring_verbatim():
+    text = ex.recovery_definitions()
+    assert text.startswith("* **fell**") and "**resumed walking**" in text and "Returns" not in text
+
+
+def test_joint_usage_summary_starts_at_the_push(cache):
+    sc = ex.push_scenario(0, "+x", force_n=20.0, duration_s=0.0, earliest_s=0.2, spread_s=0.0, after_push_s=0.2)
+    out = ex.joint_usage_summary(ex.run_cached(ex.stand(), sc))
+    assert out["window_start_s"] == 0.2 and 0.0 <= out["knee_torque_share"] <= 1.0
+    assert ex.joint_usage_summary(ex.run_cached(ex.stand(), _short(duration_s=0.4)), after_s=0.1)["window_start_s"] == 0.1

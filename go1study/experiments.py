@@ -919,6 +919,12 @@ def read_results(name: str) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
+def read_results_record(name: str) -> dict | None:
+    """The ``<name>.meta.json`` record written beside a results table (None when there is none)."""
+    path = results_path(name).with_suffix(".meta.json")
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
 def load_results(names: Iterable[str] | None = None) -> dict[str, pd.DataFrame | None]:
     """Every results table that exists (None for those not made yet)."""
     out = {}
@@ -1138,11 +1144,15 @@ def evaluate_claim(claim: Claim, tables: dict[str, pd.DataFrame | None]) -> dict
     rhs_d = claim.rhs if claim.rhs is not None else (("controller", "MPC"),)
     test = f"{_describe_side(lhs_d)} {claim.op} {_describe_side(rhs_d)}"
     if table is None or claim.column not in table.columns:
-        return row | {"ours RL": "—", "ours MPC": "—", "test": test, "verdict": "not run",
+        return row | {"ours RL": "—", "ours MPC": "—", "ours RL mean": np.nan, "ours MPC mean": np.nan,
+                      "test": test, "verdict": "not run",
                       "source": f"{claim.table}.csv ({RESULT_TABLES.get(claim.table)})"}
     shown = _select(table, claim.where)
     for ctrl in ("RL", "MPC"):
-        row[f"ours {ctrl}"] = fmt_mean_std(_select(shown, (("controller", ctrl),))[claim.column].astype(float))
+        values = _select(shown, (("controller", ctrl),))[claim.column].astype(float)
+        row[f"ours {ctrl}"] = fmt_mean_std(values)
+        finite = values[np.isfinite(values)]
+        row[f"ours {ctrl} mean"] = float(finite.mean()) if len(finite) else np.nan
     lhs = claim.lhs if claim.lhs is not None else tuple(claim.where) + (("controller", "RL"),)
     rhs = claim.rhs if claim.rhs is not None else tuple(claim.where) + (("controller", "MPC"),)
     a = _select(table, lhs)[claim.column].astype(float).dropna()
@@ -1164,7 +1174,7 @@ def evaluate_claim(claim: Claim, tables: dict[str, pd.DataFrame | None]) -> dict
             verdict += " (within noise)"
     elif not finite:
         verdict += " (some trials did not settle: mean is ∞)"
-    elif min(len(a), len(b)) < 2 and isinstance(rhs, tuple):
+    elif min(len(a), len(b)) < 2:
         verdict += " (1 trial, no error bar)"
     test_values = f"{test}: {ma:.3g} {claim.op} {mb:.3g}"
     return row | {"test": test_values, "verdict": verdict, "source": f"{claim.table}.csv"}

@@ -191,7 +191,7 @@ class CostParams:
     """Trunk height above the mean foot centre height (m); home is about 0.25."""
     cadence_hz: float = 2.0
     """Trot frequency of the gait schedule (Hz)."""
-    swing_height_m: float = 0.05
+    swing_height_m: float = 0.03
     """Peak foot clearance of the schedule (m)."""
     lateral_target_m: float = 0.0
     """Lateral position the ``lateral`` residual holds (m)."""
@@ -270,11 +270,11 @@ def walking() -> Cost:
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),
         CostTerm("height", 300.0, "quadratic"),
-        CostTerm("gait", 50.0, "quadratic"),
+        CostTerm("gait", 150.0, "quadratic"),
         CostTerm("balance", 0.5, "quadratic"),
         CostTerm("effort", 0.03, "quadratic"),
         CostTerm("posture", 0.05, "quadratic"),
-        CostTerm("velocity", 2.0, "smooth_abs", 0.1),
+        CostTerm("velocity", 1.0, "smooth_abs", 0.1),
         CostTerm("heading", 1.0, "quadratic"),
         CostTerm("knee_clearance", 1000.0, "quadratic"),
     ))

@@ -51,30 +51,32 @@ OBS_DIM = sum(n for _, n in OBS_LAYOUT)
 class RewardConfig:
     """Weights of the reward terms (0 disables a term). The total is clipped at >= 0."""
 
-    tracking_lin_vel: float = 2.0
+    tracking_lin_vel: float = 1.5
     """exp(-|v_xy - v_cmd|^2 / tracking_sigma): world-frame CoM velocity against the command."""
-    tracking_sigma: float = 0.1
+    tracking_sigma: float = 0.25
     """Width (m²/s²) of the velocity tracking kernel."""
-    tracking_yaw_rate: float = 1.0
+    tracking_yaw_rate: float = 0.5
     """exp(-(w_z - w_cmd)^2 / 0.25)."""
-    heading: float = -2.0
+    heading: float = -1.0
     """yaw^2: keeps the walk pointed along +x."""
-    lin_vel_z: float = -1.0
+    lin_vel_z: float = -2.0
     """v_z^2 of the trunk."""
     ang_vel_xy: float = -0.05
     """Roll and pitch rates squared."""
     orientation: float = -5.0
     """Squared horizontal part of gravity in the trunk frame (0 when level)."""
-    height: float = -30.0
+    height: float = -10.0
     """(trunk height above mean foot height - home value)^2, in m²."""
-    torques: float = -2e-4
+    torques: float = -1e-4
     """Sum of squared actuator torques (N²·m²)."""
     action_rate: float = -0.01
     """Sum of squared changes of the action between control steps."""
-    pose: float = -0.1
+    pose: float = -0.05
     """Sum of squared joint offsets from home (rad²)."""
     gait: float = 0.5
-    """exp(-sum_feet (h - h_ref)^2 / 0.0025): foot heights against a trot schedule."""
+    """exp(-sum_feet (h - h_ref)^2 / gait_sigma): foot heights against a trot schedule."""
+    gait_sigma: float = 0.01
+    """Width (m²) of the gait kernel."""
     gait_cadence_hz: float = 2.0
     """Trot frequency of the schedule and of the observation's clock (Hz)."""
     swing_height_m: float = 0.06
@@ -86,6 +88,7 @@ class RewardConfig:
         for f in dataclasses.fields(self):
             check_real(f"RewardConfig.{f.name}", getattr(self, f.name))
         check_positive("RewardConfig.tracking_sigma", self.tracking_sigma)
+        check_positive("RewardConfig.gait_sigma", self.gait_sigma)
         check_positive("RewardConfig.gait_cadence_hz", self.gait_cadence_hz)
         check_real("RewardConfig.swing_height_m", self.swing_height_m, min_value=0.0, max_value=0.2)
 
@@ -123,7 +126,7 @@ class EnvConfig:
     """Control period (s): 50 Hz; must be a multiple of the physics step."""
     command_vx_mps: float = 0.5
     """Commanded forward velocity along world +x (m/s)."""
-    action_scale_rad: float = 0.4
+    action_scale_rad: float = 0.5
     """Joint target offset per unit action (rad)."""
     episode_s: float = 20.0
     """Episode length before truncation (s)."""
@@ -358,7 +361,7 @@ class Go1WalkEnv(gym.Env):
             "torques": w.torques * float(tau @ tau),
             "action_rate": w.action_rate * float(da @ da),
             "pose": w.pose * float(dq @ dq),
-            "gait": w.gait * math.exp(-float(gait_err @ gait_err) / 0.0025),
+            "gait": w.gait * math.exp(-float(gait_err @ gait_err) / w.gait_sigma),
         }
 
     def render(self):

@@ -76,6 +76,11 @@ class ModelConfig:
     """Torque limit of the abduction and hip (thigh) motors (N·m), from the Go1 datasheet."""
     knee_torque_limit_nm: float = 35.55
     """Torque limit of the knee (calf) motors (N·m), from the Go1 datasheet."""
+    hip_target_range_rad: tuple[float, float] = (-0.1, 1.9)
+    """Allowed servo targets of the hip (thigh) joints (rad): home 0.9 ± 1.0. The joint itself
+    turns from -0.686 to 4.501 rad (the leg can fold over the back); targets that far are
+    never useful for walking, and predictive sampling scales its noise by the target range.
+    The abduction and knee targets keep their full joint ranges."""
     solver_iterations: int = 100
     """Constraint-solver iterations (MuJoCo default 100); a planning model may use fewer."""
     feet_only_collisions: bool = False
@@ -86,6 +91,12 @@ class ModelConfig:
             check_positive(f"ModelConfig.{name}", getattr(self, name))
         check_real("ModelConfig.kv", self.kv, min_value=0.0)
         check_int("ModelConfig.solver_iterations", self.solver_iterations, min_value=1)
+        if (not isinstance(self.hip_target_range_rad, (tuple, list)) or len(self.hip_target_range_rad) != 2):
+            raise TypeError(f"ModelConfig.hip_target_range_rad must be a (low, high) pair, got {self.hip_target_range_rad!r}")
+        object.__setattr__(self, "hip_target_range_rad", tuple(float(v) for v in self.hip_target_range_rad))
+        lo = check_real("ModelConfig.hip_target_range_rad[0]", self.hip_target_range_rad[0], min_value=-0.686)
+        check_real("ModelConfig.hip_target_range_rad[1]", self.hip_target_range_rad[1], min_value=lo + 0.1,
+                   max_value=4.501)
         if not isinstance(self.feet_only_collisions, bool):
             raise TypeError(f"ModelConfig.feet_only_collisions must be a bool, got {self.feet_only_collisions!r}")
 
@@ -297,7 +308,7 @@ def make_spec(scene_cfg: SceneConfig | str = "flat", model_cfg: ModelConfig | No
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-limits[i], limits[i]]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        act.ctrlrange = list(joint.range)
+        act.ctrlrange = list(model_cfg.hip_target_range_rad) if act.name.endswith("_thigh") else list(joint.range)
 
     for geom in spec.geoms:
         if geom.name in FOOT_GEOMS:

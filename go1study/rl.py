@@ -102,7 +102,7 @@ def tuned() -> PPOConfig:
         n_envs=16,
         learning_rate=3e-4,
         n_steps=256,
-        batch_size=1024,
+        batch_size=512,
         n_epochs=5,
         gamma=0.99,
         gae_lambda=0.95,

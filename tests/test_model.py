@@ -39,10 +39,14 @@ def test_actuators_are_position_servos_with_go1_torque_limits(scene_name):
     np.testing.assert_allclose(model.actuator_gainprm[:, 0], cfg.kp)
     np.testing.assert_allclose(model.actuator_biasprm[:, 1], -cfg.kp)
     np.testing.assert_allclose(model.actuator_biasprm[:, 2], -cfg.kv)
-    # Targets are limited to the joint ranges.
+    # Targets are limited to the joint ranges, and the hip (thigh) targets to the walking envelope.
     lay = go1.Layout(model)
     jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in go1.JOINT_NAMES]
-    np.testing.assert_allclose(model.actuator_ctrlrange, model.jnt_range[jids])
+    expected_range = model.jnt_range[jids].copy()
+    expected_range[1::3] = cfg.hip_target_range_rad
+    np.testing.assert_allclose(model.actuator_ctrlrange, expected_range)
+    assert (model.actuator_ctrlrange[:, 0] >= model.jnt_range[jids, 0]).all()
+    assert (model.actuator_ctrlrange[:, 1] <= model.jnt_range[jids, 1]).all()
     assert len(lay.joint_qpos) == 12
 
 

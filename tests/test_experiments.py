@@ -400,6 +400,7 @@ def test_write_and_read_results_roundtrip_with_a_record(cache, monkeypatch):
     meta = json.loads(path.with_suffix(".meta.json").read_text())
     assert meta["fast_mode"] is True and meta["rows"] == 2 and meta["config"] == {"seeds": [0]}
     assert meta["notebook"] == "04_standardized_task" and "git_commit" in meta
+    assert ex.read_results_record("standardized_task") == meta and ex.read_results_record("terrain") is None
 
 
 def test_write_results_is_atomic(cache, monkeypatch):
@@ -454,6 +455,7 @@ def test_claims_table_verdicts():
     assert len(table) == len(ex.CLAIMS) and list(table["claim"]) == [c.id for c in ex.CLAIMS]
     row = _claim(table, "1")
     assert row["verdict"] == "agrees" and row["paper RL"] == "0.0012" and "(n=3)" in row["ours RL"]
+    assert row["ours RL mean"] == pytest.approx(0.0015) and np.isnan(_claim(table, "6")["ours MPC mean"])
     assert _claim(table, "7a")["verdict"].startswith("agrees")  # RL: 6 m on slippery < 9 m on flat
     assert _claim(table, "7b")["verdict"].startswith("agrees")  # 0.3 m/s < 0.5 m/s
     assert _claim(table, "8a")["verdict"].startswith("disagrees")  # 7 m on uneven is not < 6 m on slippery

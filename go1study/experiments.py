@@ -315,6 +315,8 @@ def push_scenario(seed: int, direction: str, *, force_n: float = 150.0, duration
     check_positive("after_push_s", after_push_s)
     start = push_time(seed, earliest_s=earliest_s, spread_s=spread_s)
     push = push_along(direction, force_n=force_n, start_s=start, duration_s=duration_push_s)
+    # -0.0 + 0.0 is 0.0: a zero push is then the same trial (one cache entry) whatever its direction.
+    push = dataclasses.replace(push, force_n=tuple(f + 0.0 for f in push.force_n))
     length = max(duration_s, round(start + duration_push_s + after_push_s, 6))
     return walk_scenario(seed, duration_s=length, scene=scene, pushes=(push,), log_dt_s=log_dt_s)
 
@@ -477,7 +479,8 @@ def cumulative_energy(frame: pd.DataFrame, *, positive_only: bool = True) -> pd.
     power = np.maximum(power, 0.0) if positive_only else np.abs(power)
     x, y = frame["x"].to_numpy(), frame["y"].to_numpy()
     # Energy up to and including each sample, as the metric sums it: sample k covers [t_k, t_k + dt).
-    return pd.DataFrame({"t": t, "distance_m": np.hypot(x - x[0], y - y[0]), "energy_j": np.cumsum(power.sum(axis=1)) * dt})
+    energy = np.cumsum(power.sum(axis=1)) * dt
+    return pd.DataFrame({"t": t, "distance_m": np.hypot(x - x[0], y - y[0]), "energy_j": energy})
 
 
 _KIND_PART = {"abduction": "hip", "hip": "thigh", "knee": "calf"}
@@ -1086,7 +1089,8 @@ def _claims() -> tuple[Claim, ...]:
         Claim("6", "50 s walk, flat", "cost of transport, paper's formula (m = 12.0 kg, positive power)",
               "cost_of_transport", "cot_paper", paper_rl="1.768", paper_mpc="2.993"),
         Claim("7a", "slippery floor (RL trained on the standard floor)", "distance travelled (m)", "terrain",
-              "distance_m", where=(("scene", "slippery"),), lhs=rl_slip, op="<", rhs=rl_flat, paper_rl="shorter than on flat", paper_mpc="not tested"),
+              "distance_m", where=(("scene", "slippery"),), lhs=rl_slip, op="<", rhs=rl_flat,
+              paper_rl="shorter than on flat", paper_mpc="not tested"),
         Claim("7b", "slippery floor", "mean vx after the start-up (m/s)", "terrain", "mean_vx_mps",
               where=(("scene", "slippery"),), lhs=rl_slip, op="<", rhs=PAPER["command_vx_mps"],
               paper_rl="does not reach 0.5 m/s", paper_mpc="not tested"),

@@ -53,7 +53,6 @@ import functools
 
 import matplotlib.pyplot as plt
 import mediapy as media
-import numpy as np
 import pandas as pd
 import seaborn as sns
 from IPython.display import Markdown, display
@@ -124,9 +123,9 @@ summary
 # under MPC (a positive overshoot difference).
 
 # %%
-diff = pd.concat([experiments.rl_minus_mpc(trials, "settling_time_s").rename("ours: settling RL − MPC (s)"),
-                  experiments.rl_minus_mpc(trials, "velocity_overshoot_mps").rename("ours: vy overshoot RL − MPC (m/s)")],
-                 axis=1)
+settling = experiments.rl_minus_mpc(trials, "settling_time_s").rename("ours: settling RL − MPC (s)")
+overshoot = experiments.rl_minus_mpc(trials, "velocity_overshoot_mps").rename("ours: vy overshoot RL − MPC (m/s)")
+diff = pd.concat([settling, overshoot], axis=1)
 diff["paper: settling RL − MPC (s)"] = -PAPER["push_y_settling_advantage_rl_s"]
 diff["paper: vy overshoot RL − MPC"] = "> 0"
 diff.round(3)

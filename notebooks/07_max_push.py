@@ -50,7 +50,6 @@ VIDEO_SIZE = fastmode.pick((320, 240), (96, 72))
 import matplotlib.pyplot as plt
 import mediapy as media
 import numpy as np
-import pandas as pd
 import seaborn as sns
 
 sns.set_theme(style="whitegrid")

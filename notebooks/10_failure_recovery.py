@@ -58,7 +58,6 @@ VIDEO_S = fastmode.pick(4.0, 0.4)
 # %%
 import matplotlib.pyplot as plt
 import mediapy as media
-import numpy as np
 import pandas as pd
 import seaborn as sns
 from IPython.display import Markdown, display

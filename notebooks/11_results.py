@@ -21,7 +21,8 @@
 # fast runs never touch the shipped results).
 #
 # **How long it takes.** A few seconds, in full and in fast mode. The tables it reads take about
-# 1.5 hours of a 2-core machine to make in full (estimate; see each notebook's first cell).
+# 70 minutes of a 2-core machine to make in full (an estimate, half of it notebook 07's bisections;
+# see each notebook's first cell).
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode

@@ -196,6 +196,11 @@ def test_push_scenario_watches_after_the_push(direction):
         push.start_s
 
 
+def test_a_zero_push_is_one_trial_whatever_its_direction():
+    keys = {ex.trial_key(ex.stand(), ex.push_scenario(0, d, force_n=0.0)) for d in runner.PUSH_DIRECTIONS}
+    assert len(keys) == 1
+
+
 def test_push_scenario_rejects_bad_direction():
     with pytest.raises(ValueError, match="direction"):
         ex.push_scenario(0, "up")
@@ -535,4 +540,5 @@ def test_joint_usage_summary_starts_at_the_push(cache):
     sc = ex.push_scenario(0, "+x", force_n=20.0, duration_s=0.0, earliest_s=0.2, spread_s=0.0, after_push_s=0.2)
     out = ex.joint_usage_summary(ex.run_cached(ex.stand(), sc))
     assert out["window_start_s"] == 0.2 and 0.0 <= out["knee_torque_share"] <= 1.0
-    assert ex.joint_usage_summary(ex.run_cached(ex.stand(), _short(duration_s=0.4)), after_s=0.1)["window_start_s"] == 0.1
+    walk = ex.run_cached(ex.stand(), _short(duration_s=0.4))
+    assert ex.joint_usage_summary(walk, after_s=0.1)["window_start_s"] == 0.1

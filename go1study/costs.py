@@ -129,6 +129,13 @@ def _knee_clearance(b: RolloutBatch) -> np.ndarray:
     return np.maximum(b.params.knee_clearance_m - (knees - ground), 0.0)
 
 
+def _shin_clearance(b: RolloutBatch) -> np.ndarray:
+    # The same for a point on each lower shank: a shank on the ground is a failure too.
+    shins = np.stack([b.sensor(f"shin_pos_{leg}")[..., 2] for leg in go1.LEGS], axis=-1)
+    ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
+    return np.maximum(b.params.shin_clearance_m - (shins - ground), 0.0)
+
+
 def _control(b: RolloutBatch) -> np.ndarray:
     return b.ctrl - go1.HOME_JOINTS
 
@@ -147,6 +154,7 @@ RESIDUALS = {
     "heading": (_heading, "trunk x-axis minus world x, horizontal (2)"),
     "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
     "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
+    "shin_clearance": (_shin_clearance, "how far each lower shank is below shin_clearance_m above the ground (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
 }
 
@@ -197,6 +205,8 @@ class CostParams:
     """Lateral position the ``lateral`` residual holds (m)."""
     knee_clearance_m: float = 0.08
     """Knee height above the ground below which ``knee_clearance`` costs (m)."""
+    shin_clearance_m: float = 0.04
+    """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
 
 
 @dataclass(frozen=True)
@@ -277,6 +287,7 @@ def walking() -> Cost:
         CostTerm("velocity", 1.0, "smooth_abs", 0.1),
         CostTerm("heading", 1.0, "quadratic"),
         CostTerm("knee_clearance", 1000.0, "quadratic"),
+        CostTerm("shin_clearance", 1000.0, "quadratic"),
     ))
 
 

@@ -232,6 +232,11 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
         add(f"foot_vel_{leg}", S.mjSENS_FRAMELINVEL, O.mjOBJ_GEOM, leg)
     for leg in LEGS:
         add(f"knee_pos_{leg}", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, f"{leg}_calf")
+    for leg in LEGS:
+        # A point on the lower shank, halfway down the lower calf capsule.
+        site = spec.body(f"{leg}_calf").add_site()
+        site.name, site.pos, site.group = f"shin_{leg}", [0.014, 0.0, -0.15], 5
+        add(f"shin_pos_{leg}", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, f"shin_{leg}")
 
 
 def _add_ground(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:

@@ -96,7 +96,7 @@ class ControllerSpec:
 
 def _policy_fingerprint(policy_dir: Path) -> str:
     """A hash of the policy's files (weights, normalization, config); the path when none exist."""
-    files = [policy_dir / name for name in ("model.zip", "vecnormalize.pkl", "config.json")]
+    files = [policy_dir / name for name in ("model.zip", "vecnormalize.pkl", "config.json", "evaluation.json")]
     if not files[0].is_file():
         return str(policy_dir)
     h = hashlib.sha256()

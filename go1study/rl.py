@@ -257,13 +257,20 @@ class PPOController:
     from the runner's simulation, normalized with the saved statistics, and the
     deterministic (mean) action is applied as joint targets, exactly as in the env.
 
+    Actions are either the policy's mean (``deterministic=True``) or drawn from
+    its Gaussian, ``mean + std * noise``, with the noise seeded by the
+    scenario's seed so that every trial is reproducible. ``None`` takes the
+    choice recorded in the policy folder's ``evaluation.json`` (deterministic
+    when there is none): a PPO policy can learn to rely on its own action noise.
+
     Args:
         policy_dir: a policy folder written by :func:`train` (default: the shipped one).
+        deterministic: mean actions (True), seeded sampled actions (False), or the folder's choice (None).
     """
 
     name = "ppo"
 
-    def __init__(self, policy_dir: str | Path | None = None):
+    def __init__(self, policy_dir: str | Path | None = None, *, deterministic: bool | None = None):
         import pickle
 
         from stable_baselines3 import PPO
@@ -294,6 +301,16 @@ class PPOController:
         self._observer = None
         self._last_action = np.zeros(12)
         self._command = np.zeros(3)
+        if deterministic is None:
+            evaluation = policy_dir / "evaluation.json"
+            deterministic = json.loads(evaluation.read_text()).get("deterministic", True) if evaluation.is_file() \
+                else True
+        if not isinstance(deterministic, bool):
+            raise TypeError(f"deterministic must be a bool or None, got {deterministic!r}")
+        self.deterministic = deterministic
+        self._std = np.exp(self.model.policy.log_std.detach().cpu().numpy()) if hasattr(self.model.policy, "log_std") \
+            else np.zeros(12)
+        self._rng = np.random.default_rng(0)
 
     def reset(self, *, model, data, scenario) -> None:
         if abs(scenario.model.timestep_s - self.config.env.model.timestep_s) > 1e-12:
@@ -302,6 +319,7 @@ class PPOController:
         self._observer = go1env.Observer(go1.Layout(model))
         self._last_action = np.zeros(12)
         self._command = np.array([scenario.command_vx_mps, 0.0, 0.0])
+        self._rng = np.random.default_rng([scenario.seed, 0x5EED])
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self.obs_mean is None:
@@ -312,12 +330,15 @@ class PPOController:
         phase = (data.time * self.cadence) % 1.0
         obs = self._observer(data, last_action=self._last_action, command=self._command, phase=phase)
         action, _ = self.model.predict(self.normalize(obs).astype(np.float32), deterministic=True)
+        if not self.deterministic:
+            action = action + self._std * self._rng.standard_normal(action.shape)
         action = np.clip(action, -1.0, 1.0)
         self._last_action = action.astype(np.float64)
         return go1.HOME_JOINTS + self.action_scale * self._last_action
 
     def describe(self) -> dict:
-        return {"controller": self.name, "policy_dir": str(self.policy_dir), "control_dt_s": self.control_dt_s}
+        return {"controller": self.name, "policy_dir": str(self.policy_dir), "control_dt_s": self.control_dt_s,
+                "deterministic": self.deterministic}
 
 
 def main(argv=None) -> None:

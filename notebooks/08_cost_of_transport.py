@@ -19,7 +19,7 @@
 # make differently: the mass (the paper's 12.0 kg or the model's own) and whether negative
 # (braking) power counts as zero or as |τ·q̇|.
 #
-# **How long it takes.** An estimate for a 2-core machine: 3 seeds × 50 s per controller. PPO
+# **How long it takes.** An estimate for a 2-core machine: 2 seeds × 50 s per controller. PPO
 # (about 30× real time) needs about 10 s; MPC (about 0.5× real time) about 8 minutes: **about 9
 # minutes** (estimate). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`):
 # 1 seed × 2 s with a smaller planner.
@@ -28,7 +28,7 @@
 from go1study import experiments, fastmode
 
 FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0, 1, 2], [0])
+SEEDS = fastmode.pick([0, 1], [0])
 #: The paper's walk: 50 s at 0.5 m/s along +x on flat ground.
 DURATION_S = fastmode.pick(50.0, 2.0)
 COMMAND_VX_MPS = 0.5

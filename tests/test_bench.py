@@ -16,3 +16,13 @@ def test_bench_env_prints_the_ratio_last():
     assert re.fullmatch(r"ratio env/raw: \d+\.\d\d", lines[-1]), lines[-1]
     assert any(line.startswith("env steps/s") for line in lines)
     assert any(line.startswith("raw mj_step") for line in lines)
+
+
+def test_bench_mpc_rtf_reports_each_planner():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_mpc_rtf.py"),
+                          "--duration", "0.05", "--threads", "1"], capture_output=True, text=True, timeout=180,
+                         check=True)
+    lines = out.stdout.strip().splitlines()
+    assert len(lines) == 3, lines
+    for line in lines:
+        assert re.search(r"real-time factor \d+\.\d\d, \d+\.\d ms per replan", line), line

@@ -73,10 +73,13 @@ class RewardConfig:
     """Sum of squared changes of the action between control steps."""
     pose: float = -0.05
     """Sum of squared joint offsets from home (rad²)."""
-    gait: float = 0.5
-    """exp(-sum_feet (h - h_ref)^2 / gait_sigma): foot heights against a trot schedule."""
-    gait_sigma: float = 0.01
-    """Width (m²) of the gait kernel."""
+    gait: float = 0.75
+    """mean over feet of exp(-(h - h_ref)^2 / gait_sigma): each foot's clearance against a trot schedule.
+
+    Scored per foot, so a foot that never lifts (a three-legged gait) loses a
+    quarter of the term instead of a few percent of it."""
+    gait_sigma: float = 0.001
+    """Width (m²) of each foot's gait kernel (0.001 m² ≈ (3 cm)²)."""
     gait_cadence_hz: float = 2.0
     """Trot frequency of the schedule and of the observation's clock (Hz)."""
     swing_height_m: float = 0.06
@@ -361,7 +364,7 @@ class Go1WalkEnv(gym.Env):
             "torques": w.torques * float(tau @ tau),
             "action_rate": w.action_rate * float(da @ da),
             "pose": w.pose * float(dq @ dq),
-            "gait": w.gait * math.exp(-float(gait_err @ gait_err) / w.gait_sigma),
+            "gait": w.gait * float(np.exp(-(gait_err * gait_err) / w.gait_sigma).mean()),
         }
 
     def render(self):

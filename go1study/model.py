@@ -62,6 +62,10 @@ def go1_xml_path() -> Path:
     return path
 
 
+#: Friction-cone names accepted by :class:`ModelConfig`.
+FRICTION_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
 @dataclass(frozen=True)
 class ModelConfig:
     """How the Go1 is simulated. One instance is shared by the env, the runner and the planner."""
@@ -85,6 +89,9 @@ class ModelConfig:
     """Constraint-solver iterations (MuJoCo default 100); a planning model may use fewer."""
     feet_only_collisions: bool = False
     """Disable every robot collision except the feet: a cheaper model for planning."""
+    friction_cone: str = "elliptic"
+    """``elliptic`` (the shipped MJCF's setting, used by the simulation) or ``pyramidal``
+    (MuJoCo's default; about 1.45x faster per step here, a planning-model option)."""
 
     def __post_init__(self):
         for name in ("timestep_s", "kp", "hip_torque_limit_nm", "knee_torque_limit_nm"):
@@ -99,6 +106,7 @@ class ModelConfig:
                    max_value=4.501)
         if not isinstance(self.feet_only_collisions, bool):
             raise TypeError(f"ModelConfig.feet_only_collisions must be a bool, got {self.feet_only_collisions!r}")
+        check_choice("ModelConfig.friction_cone", self.friction_cone, FRICTION_CONES)
 
     def torque_limits(self) -> np.ndarray:
         """Per-actuator torque limit (N·m) in actuator order."""
@@ -303,6 +311,7 @@ def make_spec(scene_cfg: SceneConfig | str = "flat", model_cfg: ModelConfig | No
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     opt.iterations = model_cfg.solver_iterations
     opt.ls_iterations = max(4, min(50, model_cfg.solver_iterations))
+    opt.cone = FRICTION_CONES[model_cfg.friction_cone]
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 1280, 960
     spec.stat.meansize = 0.2  # smaller than the inferred size keeps contact visuals neat
 

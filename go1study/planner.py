@@ -118,6 +118,9 @@ class PlannerConfig:
     """Planning model ignores every robot contact but the feet (cheaper, same dynamics otherwise)."""
     solver_iterations: int = 100
     """Constraint-solver iterations of the planning model."""
+    planning_cone: str = "elliptic"
+    """Friction cone of the planning model: ``elliptic`` (as the simulation) or ``pyramidal``
+    (cheaper per step; see ``benchmarks/bench_planner.py``)."""
     nthread: int | None = None
     """Rollout threads; None uses every core."""
     refine_iterations: int = 0
@@ -140,6 +143,7 @@ class PlannerConfig:
         check_positive("PlannerConfig.replan_period_s", self.replan_period_s)
         check_positive("PlannerConfig.control_dt_s", self.control_dt_s)
         check_int("PlannerConfig.solver_iterations", self.solver_iterations, min_value=1)
+        check_choice("PlannerConfig.planning_cone", self.planning_cone, go1.FRICTION_CONES)
         if self.nthread is not None:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
@@ -194,7 +198,8 @@ class PredictiveSampler:
         model_cfg = go1.ModelConfig() if model_cfg is None else model_cfg
         self.model_cfg = dataclasses.replace(model_cfg, timestep_s=config.planning_timestep_s,
                                              feet_only_collisions=config.feet_only_collisions,
-                                             solver_iterations=config.solver_iterations)
+                                             solver_iterations=config.solver_iterations,
+                                             friction_cone=config.planning_cone)
         self.model = go1.make_model(scene, self.model_cfg)
         self.layout = go1.Layout(self.model)
         self.nstate = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)

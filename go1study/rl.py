@@ -109,10 +109,10 @@ def tuned() -> PPOConfig:
         clip_range=0.2,
         ent_coef=0.0,
         net_arch=(128, 128),
-        log_std_init=-0.5,
+        log_std_init=-1.0,
         normalize_obs=True,
         normalize_reward=True,
-        env=dataclasses.replace(go1env.default_config(), push=go1env.PushConfig(enabled=True, max_force_n=150.0)),
+        env=dataclasses.replace(go1env.default_config(), push=go1env.PushConfig(enabled=True, max_force_n=200.0)),
     )
 
 

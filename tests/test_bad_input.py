@@ -65,6 +65,8 @@ CASES = {
                                r"solver_iterations must be >= 1, got 0"),
     "collision flag as text": (lambda: go1.ModelConfig(feet_only_collisions="yes"), TypeError,
                                r"feet_only_collisions must be a bool, got 'yes'"),
+    "unknown friction cone": (lambda: go1.ModelConfig(friction_cone="square"), ValueError,
+                              r"ModelConfig\.friction_cone must be one of \['elliptic', 'pyramidal'\], got 'square'"),
     "spec from a number": (lambda: go1.make_spec(42), TypeError, r"scene_cfg must be a SceneConfig .* got 42"),
     "model from unknown scene": (lambda: go1.make_model("icy"), ValueError, r"scene name .*'icy'"),
     "model config wrong type": (lambda: go1.make_model("flat", "fast"), TypeError, r"model_cfg must be a ModelConfig, got 'fast'"),

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
@@ -179,5 +181,26 @@ def test_render_rgb_array():
         frame = env.render()
         assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
         assert frame.std() > 5  # not a blank image
+    finally:
+        env.close()
+
+
+def test_gait_term_scores_each_foot_against_the_trot_schedule():
+    # Standing with all four feet down at phase 0.25: the schedule lifts FL and RR to the full
+    # swing height and keeps FR and RL down, so two feet score ~1 and two score ~exp(-h²/σ).
+    env = make()
+    try:
+        env.reset(seed=0)
+        for _ in range(25):  # settle onto the feet
+            env.step(np.zeros(12, dtype=np.float32))
+        u = env.unwrapped
+        w = u.config.reward
+        u.data.time = 0.25 / w.gait_cadence_hz
+        mujoco.mj_forward(u.model, u.data)
+        got = u.reward_terms(np.zeros(12))["gait"]
+        expected = w.gait * (0.5 + 0.5 * math.exp(-w.swing_height_m ** 2 / w.gait_sigma))
+        assert got == pytest.approx(expected, rel=0.1)
+        # One foot that never lifts costs a quarter of the term, not a few percent of it.
+        assert got < 0.6 * w.gait
     finally:
         env.close()

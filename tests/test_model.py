@@ -149,6 +149,12 @@ def test_feet_only_collisions_leaves_feet_and_ground():
     assert set(lay.robot_geoms) == set(lay.foot_geoms)
 
 
+def test_friction_cone_reaches_the_compiled_model():
+    assert compiled("flat").opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    model = go1.make_model("flat", go1.ModelConfig(friction_cone="pyramidal"))
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+
+
 def test_layout_indices_match_names():
     model = compiled("flat")
     lay = go1.Layout(model)

@@ -223,6 +223,7 @@ BAD_CONFIGS = {
     "control dt nan": ({"control_dt_s": float("nan")}, ValueError, "control_dt_s"),
     "solver iterations zero": ({"solver_iterations": 0}, ValueError, "solver_iterations"),
     "nthread zero": ({"nthread": 0}, ValueError, "nthread"),
+    "planning cone unknown": ({"planning_cone": "round"}, ValueError, "planning_cone"),
     "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
     "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),
@@ -233,6 +234,16 @@ BAD_CONFIGS = {
 def test_bad_planner_config_names_the_field(fields, error, name):
     with pytest.raises(error, match=rf"PlannerConfig\.{name}"):
         plannerlib.PlannerConfig(**fields)
+
+
+def test_planning_cone_is_the_planning_models_only():
+    cfg = dataclasses.replace(TINY, planning_cone="pyramidal")
+    s = sampler(cfg)
+    try:
+        assert s.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        assert go1.make_model("flat").opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    finally:
+        s.close()
 
 
 def test_planner_and_controller_reject_a_non_config():

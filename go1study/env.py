@@ -84,6 +84,9 @@ class RewardConfig:
     """Trot frequency of the schedule and of the observation's clock (Hz)."""
     swing_height_m: float = 0.06
     """Peak foot clearance of the schedule (m)."""
+    gait_push_grace_s: float = 1.0
+    """For this long after a training push starts, the gait term pays in full: recovery steps
+    off the trot schedule are not penalized (s; 0 disables)."""
     termination: float = -2.0
     """Added once when an episode terminates on failure (not clipped)."""
 
@@ -94,6 +97,7 @@ class RewardConfig:
         check_positive("RewardConfig.gait_sigma", self.gait_sigma)
         check_positive("RewardConfig.gait_cadence_hz", self.gait_cadence_hz)
         check_real("RewardConfig.swing_height_m", self.swing_height_m, min_value=0.0, max_value=0.2)
+        check_real("RewardConfig.gait_push_grace_s", self.gait_push_grace_s, min_value=0.0)
 
 
 @dataclass(frozen=True)
@@ -252,6 +256,7 @@ class Go1WalkEnv(gym.Env):
         self._steps = 0
         self._next_push_t = np.inf
         self._push_end_t = -np.inf
+        self._push_start_t = -np.inf
 
     # ------------------------------------------------------------------
     @property
@@ -278,6 +283,7 @@ class Go1WalkEnv(gym.Env):
         self._steps = 0
         d.xfrc_applied[:] = 0.0
         self._push_end_t = -np.inf
+        self._push_start_t = -np.inf
         if self.config.push.enabled:
             self._schedule_push()
         else:
@@ -296,6 +302,7 @@ class Go1WalkEnv(gym.Env):
             mag = self.np_random.uniform(0, cfg.max_force_n)
             d.xfrc_applied[trunk, :3] = [mag * np.cos(angle), mag * np.sin(angle), 0.0]
             self._push_end_t = t + cfg.duration_s
+            self._push_start_t = t
             self._schedule_push()
         elif t >= self._push_end_t:
             d.xfrc_applied[trunk, :3] = 0.0
@@ -353,6 +360,8 @@ class Go1WalkEnv(gym.Env):
         da = action - self._last_action
         dq = d.qpos[self.layout.joint_qpos_slice] - go1.HOME_JOINTS
         tau = d.actuator_force
+        in_grace = d.time - self._push_start_t < w.gait_push_grace_s
+        gait_score = 1.0 if in_grace else float(np.exp(-(gait_err * gait_err) / w.gait_sigma).mean())
         return {
             "tracking_lin_vel": w.tracking_lin_vel * math.exp(-err / w.tracking_sigma),
             "tracking_yaw_rate": w.tracking_yaw_rate * math.exp(-((wz - self._command[2]) ** 2) / 0.25),
@@ -364,7 +373,7 @@ class Go1WalkEnv(gym.Env):
             "torques": w.torques * float(tau @ tau),
             "action_rate": w.action_rate * float(da @ da),
             "pose": w.pose * float(dq @ dq),
-            "gait": w.gait * float(np.exp(-(gait_err * gait_err) / w.gait_sigma).mean()),
+            "gait": w.gait * gait_score,
         }
 
     def render(self):

@@ -403,9 +403,12 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
         along the push axis: ``velocity_overshoot_mps``, ``settling_time_s``
         (``inf``: not settled in the window), ``position_deviation_m`` (peak
         deviation of the CoM position from its pre-push straight-line trend);
-        forward: ``vx_overshoot_mps``, ``vx_settling_time_s``; ``failed_after_push``
-        (the paper's failure at or after the push start) and ``recovered``
-        (settled along the push axis and did not fail).
+        forward: ``vx_overshoot_mps``, ``vx_settling_time_s``; ``vx_back_to_command_s``
+        (settling time of vx into the band around the *command*, not the pre-push mean);
+        ``failed_after_push`` (the paper's failure at or after the push start), ``recovered``
+        (settled along the push axis and did not fail) and ``meets_push_bar`` (no failure
+        in the trial, and vx back within the band of the command within the window: the
+        push bar of the controller issues).
     """
     cfg = dict(PUSH_RESPONSE)
     for k, v in {"band": band_mps, "window_s": window_s, "smooth_s": smooth_s, "baseline_s": baseline_s}.items():
@@ -425,6 +428,9 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
     along = metrics.push_response(t, f[f"v{axis}"], **kw)
     fwd = along if axis == "x" else metrics.push_response(t, f["vx"], **kw)
     failed_after = bool(traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= push.start_s)
+    # The issues' bar: forward velocity back within the band of the *command* inside the window.
+    command = float(traj.meta["scenario"]["command_vx_mps"])
+    to_command = metrics.push_response(t, f["vx"], reference=command, **kw)
     return {"direction": direction, "push_axis": axis, "push_start_s": push.start_s, "force_n": push.magnitude_n,
             "velocity_reference_mps": along["reference"],
             "velocity_overshoot_mps": along["overshoot"], "settling_time_s": along["settling_time_s"],
@@ -432,7 +438,9 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
                                                                window_s=window + push.duration_s,
                                                                baseline_s=cfg["baseline_s"]),
             "vx_overshoot_mps": fwd["overshoot"], "vx_settling_time_s": fwd["settling_time_s"],
-            "failed_after_push": failed_after, "recovered": bool(along["settled"] and not failed_after)}
+            "vx_back_to_command_s": to_command["settling_time_s"],
+            "failed_after_push": failed_after, "recovered": bool(along["settled"] and not failed_after),
+            "meets_push_bar": bool(to_command["settled"] and not traj.failed)}
 
 
 def cot_summary(traj: Trajectory, *, after_s: float = 0.0) -> dict:
@@ -608,6 +616,76 @@ def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, pro
         if keep is not None:
             keep.append(traj)
     return pd.DataFrame(rows)
+
+
+@dataclass
+class PushStudy:
+    """What :func:`push_study` returns: the trials' plan, their summaries and trajectories."""
+
+    scenarios: pd.DataFrame
+    """One row per push trial: seed, direction, push start and end, trial length."""
+    trials: pd.DataFrame
+    """One row per (controller, trial): :func:`trial_row` plus :func:`push_summary`."""
+    trajectories: list
+    """Every :class:`~go1study.runner.Trajectory`, for plots and videos."""
+    path: Path
+    """Where the trials table was written."""
+
+
+def push_study(name: str, controllers: Sequence[ControllerSpec], directions: Sequence[str], seeds: Sequence[int],
+               *, force_n: float = 150.0, duration_push_s: float = 0.2, earliest_s: float = 4.0,
+               spread_s: float = 2.0, after_push_s: float = 3.0, band_mps: float | None = None,
+               progress: bool = True) -> PushStudy:
+    """The push experiment of notebooks 05 and 06: every controller, direction and seed, cached.
+
+    Each trial is :func:`push_scenario` (the push starts at the seed's :func:`push_time`, the
+    same moment for every controller). The summaries (:func:`push_summary` with ``band_mps``,
+    default ``PUSH_RESPONSE["band"]``) are written to the results table ``name`` together
+    with every setting.
+    """
+    band = PUSH_RESPONSE["band"] if band_mps is None else check_positive("band_mps", band_mps)
+    scenarios = [push_scenario(seed, d, force_n=force_n, duration_push_s=duration_push_s, duration_s=0.0,
+                               earliest_s=earliest_s, spread_s=spread_s, after_push_s=after_push_s)
+                 for d in directions for seed in seeds]
+    plan = pd.DataFrame([{"seed": sc.seed, "direction": push_direction(sc.pushes[0].force_n),
+                          "push_start_s": sc.pushes[0].start_s, "push_end_s": sc.pushes[0].end_s,
+                          "trial_length_s": sc.duration_s} for sc in scenarios])
+    trajectories: list = []
+    trials = sweep(controllers, scenarios, keep=trajectories, progress=progress,
+                   summarize=functools.partial(push_summary, band_mps=band))
+    path = write_results(name, trials, config={
+        "seeds": list(seeds), "directions": list(directions), "force_n": force_n,
+        "push_duration_s": duration_push_s, "earliest_s": earliest_s, "spread_s": spread_s,
+        "after_push_s": after_push_s, "push_response": {**PUSH_RESPONSE, "band": band},
+        "controllers": list(controllers)})
+    return PushStudy(scenarios=plan, trials=trials, trajectories=trajectories, path=path)
+
+
+def push_table(trials: pd.DataFrame, directions: Sequence[str], labels: Sequence[str]) -> pd.DataFrame:
+    """Mean ± std over seeds of the push response per direction and controller, with counts.
+
+    Adds ``falls after the push`` and ``meets the push bar`` (no failure, and vx back within
+    the band of the command within the window: ``push_summary``'s ``meets_push_bar``).
+    """
+    out = summary_table(trials, ["position_deviation_m", "velocity_overshoot_mps", "settling_time_s"],
+                        by=["direction", "controller"], order={"direction": directions, "controller": labels})
+    g = trials.groupby(["direction", "controller"])
+    out["falls after the push"] = g["failed_after_push"].sum()
+    out["meets the push bar"] = g["meets_push_bar"].sum()
+    return out
+
+
+def push_videos(trajectories: Iterable[Trajectory], *, seed: int, direction: str, fps: float,
+                size: tuple[int, int], before_s: float = 0.5, duration_s: float = 2.2) -> dict:
+    """Videos, one per controller, of one seed's push along ``direction``: label -> frames."""
+    width, height = size
+    videos = {}
+    for traj in trajectories:
+        push = trial_push(traj)
+        if traj.meta["seed"] == seed and push_direction(push.force_n) == direction:
+            videos[traj.meta["label"]] = video(traj, fps=fps, width=width, height=height,
+                                               start_s=max(0.0, push.start_s - before_s), duration_s=duration_s)
+    return videos
 
 
 def _survived_push(traj: Trajectory, start_s: float) -> tuple[bool, bool]:

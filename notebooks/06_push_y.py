@@ -49,8 +49,6 @@ VIDEO_FPS = fastmode.pick(20, 5)
 VIDEO_SIZE = fastmode.pick((320, 240), (96, 72))
 
 # %%
-import functools
-
 import matplotlib.pyplot as plt
 import mediapy as media
 import pandas as pd
@@ -69,24 +67,16 @@ PAPER = experiments.PAPER
 # the same moment, and each seed a different moment of the gait cycle.
 
 # %%
-scenarios = [experiments.push_scenario(seed, d, force_n=FORCE_N, duration_push_s=PUSH_DURATION_S, duration_s=0.0,
-                                       earliest_s=EARLIEST_S, spread_s=SPREAD_S, after_push_s=AFTER_PUSH_S)
-             for d in DIRECTIONS for seed in SEEDS]
-pd.DataFrame([{"seed": sc.seed, "direction": experiments.push_direction(sc.pushes[0].force_n),
-               "push_start_s": sc.pushes[0].start_s, "push_end_s": sc.pushes[0].end_s,
-               "trial_length_s": sc.duration_s} for sc in scenarios])
+study = experiments.push_study("push_y", CONTROLLERS, DIRECTIONS, SEEDS, force_n=FORCE_N,
+                               duration_push_s=PUSH_DURATION_S, earliest_s=EARLIEST_S, spread_s=SPREAD_S,
+                               after_push_s=AFTER_PUSH_S, band_mps=BAND_MPS)
+trials, trajectories = study.trials, study.trajectories
+print(f"wrote {len(trials)} trials to {study.path}")
+study.scenarios
 
 # %%
-trajectories = []
-trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
-                           summarize=functools.partial(experiments.push_summary, band_mps=BAND_MPS))
-path = experiments.write_results("push_y", trials, config={
-    "seeds": SEEDS, "directions": DIRECTIONS, "force_n": FORCE_N, "push_duration_s": PUSH_DURATION_S,
-    "earliest_s": EARLIEST_S, "spread_s": SPREAD_S, "after_push_s": AFTER_PUSH_S,
-    "push_response": {**experiments.PUSH_RESPONSE, "band": BAND_MPS}, "controllers": CONTROLLERS})
-print(f"wrote {len(trials)} trials to {path}")
 trials[["controller", "direction", "seed", "push_start_s", "position_deviation_m", "velocity_overshoot_mps",
-        "settling_time_s", "failed_after_push", "recovered"]].round(3)
+        "settling_time_s", "vx_back_to_command_s", "failed_after_push", "meets_push_bar"]].round(3)
 
 # %% [markdown]
 # ## Overshoot and settling time: the definitions
@@ -106,14 +96,13 @@ display(Markdown(experiments.push_definitions().replace("``", "`") + "\n\n" +
 # ## Results across seeds
 #
 # Mean ± standard deviation over seeds; a settling time of ∞ means the velocity was still outside
-# the band at the end of the window (counted, and left out of the mean).
+# the band at the end of the window (counted, and left out of the mean). `meets the push bar`
+# counts the trials with no failure in which vx came back within 0.1 m/s of the 0.5 m/s command
+# within 2 s of the push's end (`vx_back_to_command_s`), the bar the controllers were built to.
 
 # %%
 labels = [c.label for c in CONTROLLERS]
-summary = experiments.summary_table(trials, ["position_deviation_m", "velocity_overshoot_mps", "settling_time_s"],
-                                    by=["direction", "controller"],
-                                    order={"direction": DIRECTIONS, "controller": labels})
-summary["falls after the push"] = trials.groupby(["direction", "controller"])["failed_after_push"].sum()
+summary = experiments.push_table(trials, DIRECTIONS, labels)
 summary["paper"] = ["recovers 0.33 s sooner" if c == "RL" else "smaller vy deviation" for _, c in summary.index]
 summary
 
@@ -149,14 +138,8 @@ plt.show()
 # (the red arrow is the push).
 
 # %%
-width, height = VIDEO_SIZE
-videos = {}
-for traj in trajectories:
-    push = experiments.trial_push(traj)
-    if traj.meta["seed"] == SEEDS[0] and experiments.push_direction(push.force_n) == DIRECTIONS[0]:
-        videos[traj.meta["label"]] = experiments.video(traj, fps=VIDEO_FPS, width=width, height=height,
-                                                       start_s=push.start_s - 0.5,
-                                                       duration_s=fastmode.pick(2.2, 0.4))
+videos = experiments.push_videos(trajectories, seed=SEEDS[0], direction=DIRECTIONS[0], fps=VIDEO_FPS,
+                                 size=VIDEO_SIZE, duration_s=fastmode.pick(2.2, 0.4))
 media.show_videos(videos, fps=VIDEO_FPS)
 
 # %% [markdown]

@@ -204,3 +204,18 @@ def test_gait_term_scores_each_foot_against_the_trot_schedule():
         assert got < 0.6 * w.gait
     finally:
         env.close()
+
+
+def test_gait_term_pays_in_full_for_the_grace_after_a_training_push():
+    push = go1env.PushConfig(enabled=True, max_force_n=100.0, interval_s=(0.1, 0.1))
+    env = make(push=push)
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        w = u.config.reward
+        for _ in range(8):  # the first push starts at 0.1 s and lasts 0.2 s
+            env.step(np.zeros(12, dtype=np.float32))
+        assert u.data.xfrc_applied[u.layout.trunk_body, :2].any(), "no push was applied"
+        assert u.reward_terms(np.zeros(12))["gait"] == pytest.approx(w.gait)
+    finally:
+        env.close()

@@ -248,6 +248,21 @@ def test_push_summary_cuts_the_window_to_the_data_and_flags_failures():
     assert out["failed_after_push"] and not out["recovered"]
 
 
+@pytest.mark.parametrize("after, meets", [(0.5, True), (0.3, False)])
+def test_push_bar_is_measured_against_the_command(after, meets):
+    # Walks at 0.5 m/s, stops during a +x push, then walks on at `after` m/s from t = 3.0 s.
+    t = np.round(np.arange(0, 6.0, 0.02), 2)
+    push = runner.push_along("+x", force_n=150.0, start_s=2.0, duration_s=0.2)
+    vx = np.where(t < 2.0, 0.5, np.where(t < 3.0, 0.0, after))
+    traj = _fake_traj(pd.DataFrame({"t": t, "vx": vx, "x": np.cumsum(vx) * 0.02}), push=push)
+    out = ex.push_summary(traj, smooth_s=0.0)
+    assert out["meets_push_bar"] is meets
+    if meets:
+        assert out["vx_back_to_command_s"] == pytest.approx(0.8)
+    else:
+        assert out["vx_back_to_command_s"] == np.inf
+
+
 def test_push_definitions_are_the_metric_docstring_verbatim():
     text = ex.push_definitions()
     assert "**overshoot**" in text and "**settling time**" in text
@@ -542,3 +557,16 @@ def test_joint_usage_summary_starts_at_the_push(cache):
     assert out["window_start_s"] == 0.2 and 0.0 <= out["knee_torque_share"] <= 1.0
     walk = ex.run_cached(ex.stand(), _short(duration_s=0.4))
     assert ex.joint_usage_summary(walk, after_s=0.1)["window_start_s"] == 0.1
+
+
+def test_push_study_runs_every_trial_and_counts_the_bar(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")  # results go under the cache, not data/results
+    study = ex.push_study("push_x", [ex.stand()], ["+x", "-x"], [0, 1], force_n=40.0, earliest_s=0.3,
+                          spread_s=0.1, after_push_s=0.3, progress=False)
+    assert len(study.scenarios) == 4 and len(study.trials) == 4 and len(study.trajectories) == 4
+    assert study.path.is_file() and cache in study.path.parents
+    assert set(study.trials["direction"]) == {"+x", "-x"}
+    # Standing still never gets back to 0.5 m/s: no trial meets the bar, every one is counted.
+    table = ex.push_table(study.trials, ["+x", "-x"], ["stand"])
+    assert list(table["meets the push bar"]) == [0, 0]
+    assert list(table["n"]) == [2, 2]

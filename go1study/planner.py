@@ -125,6 +125,11 @@ class PlannerConfig:
     """Rollout threads; None uses every core."""
     refine_iterations: int = 0
     """Extra cross-entropy iterations per replan (0: plain predictive sampling)."""
+    keep_elites: int = 0
+    """Refinement: candidates 1..k are the previous replan's runners-up, resampled at the
+    current time, instead of fresh noise (0: plain predictive sampling)."""
+    antithetic: bool = False
+    """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
@@ -148,6 +153,9 @@ class PlannerConfig:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
+        check_int("PlannerConfig.keep_elites", self.keep_elites, min_value=0, max_value=self.n_samples - 1)
+        if not isinstance(self.antithetic, bool):
+            raise TypeError(f"PlannerConfig.antithetic must be a bool, got {self.antithetic!r}")
         if not isinstance(self.cost, costlib.Cost):
             raise TypeError(f"PlannerConfig.cost must be a go1study.costs.Cost, got {self.cost!r}")
 
@@ -230,6 +238,7 @@ class PredictiveSampler:
             self.rng = np.random.default_rng(seed)
         self.plan_t0 = t0
         self.plan_knots = np.tile(go1.HOME_JOINTS, (self.K, 1))
+        self.runners_up = np.zeros((0, self.K, self.model.nu))
         self.best_cost = np.nan
         self.last_costs = None
 
@@ -268,11 +277,24 @@ class PredictiveSampler:
                               self.config.interpolation)
         knots = self.knots
         knots[0] = nominal
-        noise = self.rng.standard_normal((self.N - 1, self.K, self.model.nu)) * self.sigma
-        np.clip(nominal + noise, self.lo, self.hi, out=knots[1:])
+        # Runners-up of the last replan (refinement option), resampled like the nominal.
+        kept = len(self.runners_up)
+        for i in range(kept):
+            knots[1 + i] = interpolate(self.plan_t0 + self.knot_offsets, self.runners_up[i], t + self.knot_offsets,
+                                       self.config.interpolation)
+        fresh = self.N - 1 - kept
+        if self.config.antithetic:
+            half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu)) * self.sigma
+            noise = np.concatenate([half, -half])[:fresh]
+        else:
+            noise = self.rng.standard_normal((fresh, self.K, self.model.nu)) * self.sigma
+        np.clip(nominal + noise, self.lo, self.hi, out=knots[1 + kept:])
         costs = self._rollout(knots)
         best = int(np.argmin(costs))
         best_knots, best_cost = knots[best].copy(), costs[best]
+        if self.config.keep_elites:
+            order = [i for i in np.argsort(costs) if i != best and np.isfinite(costs[i])]
+            self.runners_up = knots[order[: self.config.keep_elites]].copy()
         for it in range(self.config.refine_iterations):
             # Cross-entropy refinement: refit the mean to the elites, shrink the spread.
             elite = np.argsort(costs)[: self.config.n_elite]

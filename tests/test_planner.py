@@ -181,6 +181,34 @@ def test_cross_entropy_refinement_keeps_the_best(home_state):
         ps.close()
 
 
+def test_antithetic_noise_comes_in_mirrored_pairs(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=5, antithetic=True, exploration=0.01))
+    try:
+        ps.plan(data)
+        knots = ps.rollout_candidates()["knots"]
+        # Candidates 1, 2 and 3, 4 are nominal + e and nominal - e (no clamping at this small std).
+        np.testing.assert_allclose(knots[1] - knots[0], -(knots[3] - knots[0]), atol=1e-12)
+        np.testing.assert_allclose(knots[2] - knots[0], -(knots[4] - knots[0]), atol=1e-12)
+        assert not np.allclose(knots[1], knots[0])
+    finally:
+        ps.close()
+
+
+def test_kept_elites_are_last_replans_runners_up_resampled(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=6, keep_elites=2))
+    try:
+        ps.plan(data)
+        first = ps.rollout_candidates()
+        order = [i for i in np.argsort(first["costs"]) if i != int(np.argmin(first["costs"]))][:2]
+        ps.plan(data)  # same time: resampling is the identity
+        knots = ps.rollout_candidates()["knots"]
+        np.testing.assert_allclose(knots[1:3], first["knots"][order], atol=1e-12)
+    finally:
+        ps.close()
+
+
 def test_mpc_controller_runs_through_the_runner_without_nan():
     ctl = plannerlib.MPCController(TINY)
     try:
@@ -224,6 +252,8 @@ BAD_CONFIGS = {
     "solver iterations zero": ({"solver_iterations": 0}, ValueError, "solver_iterations"),
     "nthread zero": ({"nthread": 0}, ValueError, "nthread"),
     "planning cone unknown": ({"planning_cone": "round"}, ValueError, "planning_cone"),
+    "too many kept elites": ({"n_samples": 4, "keep_elites": 4}, ValueError, "keep_elites"),
+    "antithetic as text": ({"antithetic": "yes"}, TypeError, "antithetic"),
     "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
     "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),

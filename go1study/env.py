@@ -84,9 +84,10 @@ class RewardConfig:
     """Trot frequency of the schedule and of the observation's clock (Hz)."""
     swing_height_m: float = 0.06
     """Peak foot clearance of the schedule (m)."""
-    gait_push_grace_s: float = 1.0
-    """For this long after a training push starts, the gait term pays in full: recovery steps
-    off the trot schedule are not penalized (s; 0 disables)."""
+    gait_push_grace_s: float = 0.0
+    """For this long after a training push starts, the gait term pays in full, so recovery steps
+    off the trot schedule are not penalized (s; 0 disables). Tried at 1 s: no fewer falls under
+    150 N pushes and a slower walk (0.42 m/s), so it is off in ``rl.tuned()``."""
     termination: float = -2.0
     """Added once when an episode terminates on failure (not clipped)."""
 

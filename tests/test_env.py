@@ -208,7 +208,7 @@ def test_gait_term_scores_each_foot_against_the_trot_schedule():
 
 def test_gait_term_pays_in_full_for_the_grace_after_a_training_push():
     push = go1env.PushConfig(enabled=True, max_force_n=100.0, interval_s=(0.1, 0.1))
-    env = make(push=push)
+    env = make(push=push, reward=go1env.RewardConfig(gait_push_grace_s=1.0))
     try:
         env.reset(seed=0)
         u = env.unwrapped

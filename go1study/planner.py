@@ -130,6 +130,10 @@ class PlannerConfig:
     current time, instead of fresh noise (0: plain predictive sampling)."""
     antithetic: bool = False
     """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan."""
+    perturb_first_knot: bool = True
+    """Add noise to the knot at the current time too (MJPC). False keeps every candidate's
+    immediate action on the nominal plan, so the executed targets do not jump by the noise at
+    every replan; later knots still explore and reach the present through the next replans."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
@@ -156,6 +160,8 @@ class PlannerConfig:
         check_int("PlannerConfig.keep_elites", self.keep_elites, min_value=0, max_value=self.n_samples - 1)
         if not isinstance(self.antithetic, bool):
             raise TypeError(f"PlannerConfig.antithetic must be a bool, got {self.antithetic!r}")
+        if not isinstance(self.perturb_first_knot, bool):
+            raise TypeError(f"PlannerConfig.perturb_first_knot must be a bool, got {self.perturb_first_knot!r}")
         if not isinstance(self.cost, costlib.Cost):
             raise TypeError(f"PlannerConfig.cost must be a go1study.costs.Cost, got {self.cost!r}")
 
@@ -217,7 +223,10 @@ class PredictiveSampler:
         self.step_offsets = np.arange(H) * config.planning_timestep_s
         self.W = interpolation_matrix(self.knot_offsets, self.step_offsets, config.interpolation)
         self.lo, self.hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
-        self.sigma = config.exploration * 0.5 * (self.hi - self.lo)
+        # Noise std per knot and control: (K, nu); a zero first row keeps the immediate action.
+        self.sigma = np.tile(config.exploration * 0.5 * (self.hi - self.lo), (K, 1))
+        if not config.perturb_first_knot and K > 1:
+            self.sigma[0] = 0.0
         nthread = config.threads
         self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else None)
         self._datas = [mujoco.MjData(self.model) for _ in range(max(1, nthread))]

@@ -105,7 +105,20 @@ def test_planner_buffers_have_the_configured_shapes():
         assert (ps.N, ps.H, ps.K) == (4, 5, 3)
         assert ps.ctrl.shape == (4, 5, 12)
         assert ps.W.shape == (5, 3)
-        np.testing.assert_allclose(ps.sigma, 0.1 * 0.5 * (ps.hi - ps.lo))
+        np.testing.assert_allclose(ps.sigma, np.tile(0.1 * 0.5 * (ps.hi - ps.lo), (3, 1)))
+    finally:
+        ps.close()
+
+
+def test_without_first_knot_noise_every_candidate_starts_on_the_nominal(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=8, perturb_first_knot=False))
+    try:
+        ps.plan(data)
+        cand = ps.rollout_candidates()
+        np.testing.assert_allclose(cand["knots"][:, 0], np.broadcast_to(cand["knots"][0, 0], (8, 12)), atol=1e-12)
+        np.testing.assert_allclose(cand["ctrl"][:, 0], np.broadcast_to(cand["ctrl"][0, 0], (8, 12)), atol=1e-12)
+        assert not np.allclose(cand["knots"][:, 1], cand["knots"][0, 1])  # later knots still explore
     finally:
         ps.close()
 
@@ -254,6 +267,7 @@ BAD_CONFIGS = {
     "planning cone unknown": ({"planning_cone": "round"}, ValueError, "planning_cone"),
     "too many kept elites": ({"n_samples": 4, "keep_elites": 4}, ValueError, "keep_elites"),
     "antithetic as text": ({"antithetic": "yes"}, TypeError, "antithetic"),
+    "first-knot flag as a number": ({"perturb_first_knot": 1}, TypeError, "perturb_first_knot"),
     "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
     "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),

@@ -129,11 +129,14 @@ class PlannerConfig:
     """Refinement: candidates 1..k are the previous replan's runners-up, resampled at the
     current time, instead of fresh noise (0: plain predictive sampling)."""
     antithetic: bool = False
-    """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan."""
+    """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan.
+    (With ``keep_elites=8`` at exploration 0.1 it fell in 5 of 5 20 s walks: off by default.)"""
     perturb_first_knot: bool = True
     """Add noise to the knot at the current time too (MJPC). False keeps every candidate's
     immediate action on the nominal plan, so the executed targets do not jump by the noise at
-    every replan; later knots still explore and reach the present through the next replans."""
+    every replan; later knots still explore and reach the present through the next replans.
+    Measured with ``tuned()``: False falls within 3 s in 5 of 5 seeds (the planner loses its
+    feedback), so it stays True."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
@@ -181,10 +184,19 @@ def paper() -> PlannerConfig:
 
 
 def tuned() -> PlannerConfig:
-    """Chosen from the sweep in notebooks/03_mpc_tuning.py (walking cost, trot schedule)."""
+    """What walks here: 32 candidates, 0.3 s, 4 cubic knots, exploration 0.15, the walking cost.
+
+    Candidates, horizon and knots come from the sweep in notebooks/03_mpc_tuning.py. Its 5 s
+    walks cannot see the falls that came 7-15 s into a 20 s walk, so exploration and the
+    planning model's friction cone were then chosen on 5 seeds x 20 s: exploration 0.1 fell in
+    3 of 5, 0.05 in 5 of 5, 0.15 in none, 0.2 in 1 of 5. The larger noise gives the planner
+    more authority over the immediate action, which is how it catches a stumble. The
+    pyramidal cone makes each planning step about 1.45x cheaper than the simulation's
+    elliptic one, with no more falls (at exploration 0.1: 4 of 5 elliptic, 3 of 5 pyramidal).
+    """
     return PlannerConfig(n_samples=32, horizon_s=0.3, planning_timestep_s=0.01, n_knots=4,
-                         interpolation="cubic", exploration=0.1, replan_period_s=0.01,
-                         cost=costlib.walking())
+                         interpolation="cubic", exploration=0.15, replan_period_s=0.01,
+                         planning_cone="pyramidal", cost=costlib.walking())
 
 
 PRESETS = {"paper": paper, "tuned": tuned}

@@ -252,8 +252,13 @@ pd.DataFrame({"field": fields, "chosen by this sweep": [getattr(chosen, f) for f
               "planner.paper()": [getattr(planner.paper(), f) for f in fields]}, dtype=object)
 
 # %% [markdown]
-# `planner.tuned()` is the preset the comparison notebooks use; it was chosen with this sweep in
-# full mode. (In fast mode the grid is too small to contain it.)
+# `planner.tuned()` is the preset the comparison notebooks use. Its candidates, horizon and knots
+# were chosen with this sweep in full mode (in fast mode the grid is too small to contain it). The
+# sweep's 5 s walks cannot see the falls that came 7–15 s into a 20 s walk, so its exploration
+# (0.15) and its planning model's friction cone (pyramidal, about 1.45× cheaper per step than the
+# simulation's elliptic cone) were then chosen on 5 seeds × 20 s: exploration 0.05 fell in 5 of 5
+# walks, 0.1 in 3 of 5, 0.15 in none, 0.2 in 1 of 5 (`planner.tuned`'s docstring). Larger noise
+# gives each replan more authority over the immediate action, which is how it catches a stumble.
 
 # %% [markdown]
 # ## The chosen walker

@@ -69,9 +69,14 @@ class ControllerSpec:
     """PPO: a policy folder (default: the shipped ``data/policies/ppo_tuned``)."""
     label: str = ""
     """Name in tables and plots (default: the kind)."""
+    deterministic: bool | None = None
+    """PPO: mean actions (True), seeded samples of the policy's Gaussian (False), or the policy
+    folder's ``evaluation.json`` choice (None)."""
 
     def __post_init__(self):
         check_choice("ControllerSpec.kind", self.kind, CONTROLLER_KINDS)
+        if self.deterministic is not None and not isinstance(self.deterministic, bool):
+            raise TypeError(f"ControllerSpec.deterministic must be a bool or None, got {self.deterministic!r}")
         if self.kind == "mpc" and self.planner is None:
             object.__setattr__(self, "planner", plannerlib.tuned())
         if self.planner is not None and not isinstance(self.planner, plannerlib.PlannerConfig):
@@ -91,6 +96,8 @@ class ControllerSpec:
             d["planner"] = config_to_dict(dataclasses.replace(self.planner, nthread=None))
         if self.kind == "ppo":
             d["policy"] = _policy_fingerprint(self.resolved_policy_dir)
+            if self.deterministic is not None:  # None keeps the keys of trials cached before the field
+                d["deterministic"] = self.deterministic
         return d
 
 
@@ -112,9 +119,10 @@ def mpc(planner: plannerlib.PlannerConfig | None = None, label: str = "MPC") -> 
     return ControllerSpec("mpc", planner=planner, label=label)
 
 
-def ppo(policy_dir: str | Path | None = None, label: str = "RL") -> ControllerSpec:
-    """The PPO policy (default: the shipped ``data/policies/ppo_tuned``)."""
-    return ControllerSpec("ppo", policy_dir=None if policy_dir is None else str(policy_dir), label=label)
+def ppo(policy_dir: str | Path | None = None, label: str = "RL", *, deterministic: bool | None = None) -> ControllerSpec:
+    """The PPO policy (default: the shipped ``data/policies/ppo_tuned``, in its folder's action mode)."""
+    return ControllerSpec("ppo", policy_dir=None if policy_dir is None else str(policy_dir), label=label,
+                          deterministic=deterministic)
 
 
 def stand(label: str = "stand") -> ControllerSpec:
@@ -152,7 +160,7 @@ def make_controller(spec: ControllerSpec):
         if spec.kind == "ppo":
             from go1study.rl import PPOController
 
-            _CONTROLLERS[key] = PPOController(spec.policy_dir)
+            _CONTROLLERS[key] = PPOController(spec.policy_dir, deterministic=spec.deterministic)
         elif spec.kind == "mpc":
             _CONTROLLERS[key] = plannerlib.MPCController(spec.planner)
         else:

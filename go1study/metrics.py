@@ -227,6 +227,40 @@ def rms_torque_by_joint_kind(frame: pd.DataFrame) -> dict[str, float]:
     return out
 
 
+#: Leg order of the runner's contact columns, and the trot's diagonal pairs.
+LEGS = ("FL", "FR", "RL", "RR")
+DIAGONALS = (("FL", "RR"), ("FR", "RL"))
+
+
+def gait_pattern(frame: pd.DataFrame, *, after_s: float = 2.0, cadence_hz: float | None = None) -> dict[str, float]:
+    """How the feet meet the ground, from the runner's ``contact_<leg>`` columns (t >= ``after_s``).
+
+    * ``stance_<leg>``: fraction of samples with that foot on the ground (a trot: about 0.5 each;
+      a foot near 0 or 1 is a three-legged gait);
+    * ``diagonal_<a>_<b>``: fraction of samples in which the two feet of a diagonal pair are
+      both down or both up (a trot: near 1; a pace or a walk: lower);
+    * with ``cadence_hz``: ``schedule_agreement``, the fraction of (sample, foot) pairs whose contact
+      matches the trot schedule of :mod:`go1study.gait` (down in its stance half, up in its swing half).
+    """
+    cols = [f"contact_{leg}" for leg in LEGS]
+    _check_frame(frame, ["t", *cols])
+    check_real("after_s", after_s, min_value=0.0)
+    f = frame[frame["t"] >= after_s]
+    if f.empty:
+        raise ValueError(f"no rows with t >= after_s={after_s} s")
+    c = f[cols].to_numpy(dtype=bool)
+    out = {f"stance_{leg}": float(c[:, i].mean()) for i, leg in enumerate(LEGS)}
+    for a, b in DIAGONALS:
+        out[f"diagonal_{a}_{b}"] = float((c[:, LEGS.index(a)] == c[:, LEGS.index(b)]).mean())
+    if cadence_hz is not None:
+        from go1study import gait
+
+        check_positive("cadence_hz", cadence_hz)
+        swing = gait.trot_reference_heights(gait.phase_at(f["t"].to_numpy(), cadence_hz), 1.0) > 0
+        out["schedule_agreement"] = float((c != swing).mean())
+    return out
+
+
 def trajectory_cost_of_transport(frame: pd.DataFrame, *, mass_kg: float = PAPER_MASS_KG,
                                  positive_only: bool = True, after_s: float = 0.0) -> float:
     """Cost of transport of a runner trajectory (see :func:`cost_of_transport`)."""

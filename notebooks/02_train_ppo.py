@@ -21,7 +21,7 @@
 # which joints it works hardest, and a small Optuna study, the tuning method the paper used.
 #
 # **How long it takes.** Full mode retrains both presets from scratch: `rl.tuned()` (3 million
-# steps) took about 25 minutes on this 2-core machine, `rl.paper()` (1 million steps, one env, so
+# steps) took about 19 minutes on this 2-core machine (beside one other single-threaded job), `rl.paper()` (1 million steps, one env, so
 # many small updates) about 17 minutes; the Optuna study (6 trials of 200 000 steps) about
 # 12 minutes; evaluation and videos a few minutes more: **about 1 hour**. Finished trainings and
 # trials are cached, so a rerun takes about a minute. Fast mode (`GO1STUDY_FAST=1`) trains for a
@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from go1study import configdoc, experiments, paths, rl, tuning
+from go1study import configdoc, experiments, metrics, paths, rl, tuning
 from go1study.io import config_hash
 
 pd.set_option("display.max_colwidth", 100)
@@ -179,13 +179,17 @@ plt.show()
 #
 # A policy is evaluated exactly like the MPC: through `runner.run`, the same closed loop, pushes
 # and logging (`rl.PPOController` builds the observation from the runner's simulation with the
-# env's own code and applies the deterministic action). The standardized task: walk along +x at
-# 0.5 m/s on flat ground, one walk per seed; statistics skip the start-up. The issue's bars are
-# a mean forward velocity within 0.5 ± 0.05 m/s and no failure; the paper's RL has a lateral
-# velocity variance of 0.0012 m²/s².
+# env's own code). A PPO policy is a Gaussian: the controller applies either its mean action or a
+# sample of it, with the noise seeded by the trial's seed so that every trial is reproducible. The
+# shipped policy's folder says which (`evaluation.json`); both are evaluated here. The
+# standardized task: walk along +x at 0.5 m/s on flat ground, one walk per seed; statistics skip
+# the start-up. The issue's bars are a mean forward velocity within 0.5 ± 0.05 m/s and no failure;
+# the paper's RL has a lateral velocity variance of 0.0012 m²/s².
 
 # %%
-specs = [experiments.ppo(SHIPPED, label="shipped")]
+print("evaluation.json of the shipped policy:", json.loads((SHIPPED / "evaluation.json").read_text()))
+specs = [experiments.ppo(SHIPPED, label="shipped"),
+         experiments.ppo(SHIPPED, label="shipped, mean action", deterministic=True)]
 specs += [experiments.ppo(path, label=f"rl.{name}() here") for name, path in trained.items()]
 walks = []
 walk_table = experiments.sweep(specs, [experiments.walk_scenario(s, duration_s=EVAL_S) for s in EVAL_SEEDS],
@@ -209,8 +213,9 @@ bars.round(4)
 #
 # The paper's push: 150 N for 0.2 s at the trunk's centre of mass along +x, −x, +y and −y, at a
 # seed-dependent time (the same for both controllers given the seed), then 2.5 s more of walking.
-# The bar: no failure, and the forward velocity back within 0.1 m/s of its pre-push mean within
-# 2 s after the push ends. The definitions of every number, verbatim from the metrics module:
+# The bar: no failure, and the forward velocity back within 0.1 m/s of the 0.5 m/s command within
+# 2 s after the push ends (`vx_back_to_command_s`, `meets_push_bar`). The definitions of the other
+# numbers, verbatim from the metrics module:
 
 # %%
 print(experiments.push_definitions())
@@ -219,16 +224,16 @@ print(experiments.push_definitions())
 push_scenarios = [experiments.push_scenario(s, d, force_n=PUSH_FORCE_N, earliest_s=PUSH_EARLIEST_S, duration_s=0.0)
                   for d in ("+x", "-x", "+y", "-y") for s in EVAL_SEEDS]
 pushed = []
-push_table = experiments.sweep(specs[:1], push_scenarios, summarize=experiments.push_summary, keep=pushed)
-push_cols = ["direction", "seed", "push_start_s", "failed_after_push", "vx_overshoot_mps", "vx_settling_time_s",
-             "velocity_overshoot_mps", "settling_time_s", "position_deviation_m", "recovered"]
+push_table = experiments.sweep(specs[:2], push_scenarios, summarize=experiments.push_summary, keep=pushed)
+push_cols = ["controller", "direction", "seed", "push_start_s", "failed_after_push", "vx_back_to_command_s",
+             "meets_push_bar", "velocity_overshoot_mps", "settling_time_s", "position_deviation_m"]
 push_table[push_cols].round(3)
 
 # %%
-push_bars = push_table.groupby("direction", sort=False).agg(
+push_bars = push_table.groupby(["controller", "direction"], sort=False).agg(
     trials=("seed", "count"), failures=("failed_after_push", "sum"),
-    vx_settled_within_2s=("vx_settling_time_s", lambda s: int(np.isfinite(s).sum())),
-    mean_vx_settling_time_s=("vx_settling_time_s", lambda s: s[np.isfinite(s)].mean()))
+    meets_push_bar=("meets_push_bar", "sum"),
+    mean_vx_back_to_command_s=("vx_back_to_command_s", lambda s: s[np.isfinite(s)].mean()))
 push_bars
 
 # %% [markdown]
@@ -253,6 +258,18 @@ usage.groupby("controller", sort=False)[["rms_torque_abduction_nm", "rms_torque_
                                          "knee_torque_share", "knee_motion_share"]].mean().round(3)
 
 # %% [markdown]
+# ### The gait
+#
+# How the feet meet the ground over the same walks (`metrics.gait_pattern`): the fraction of time
+# each foot is down (a trot: about 0.5 each), how often each diagonal pair agrees (a trot: near 1),
+# and how often a foot follows the 2 Hz schedule of the reward's gait term.
+
+# %%
+gait_rows = [{"controller": traj.meta["label"], **metrics.gait_pattern(traj.frame, after_s=WARMUP_S, cadence_hz=2.0)}
+             for traj in walks]
+pd.DataFrame(gait_rows).groupby("controller", sort=False).mean().round(2)
+
+# %% [markdown]
 # ## Videos
 #
 # The shipped policy walking (the first evaluation seed), then taking the +x push (a window from
@@ -265,7 +282,8 @@ media.show_video(experiments.video(walk_traj, fps=VIDEO_FPS, width=WIDTH, height
                  fps=VIDEO_FPS)
 
 # %%
-push_traj = next(t for t in pushed if experiments.push_direction(experiments.trial_push(t).force_n) == "+x")
+push_traj = next(t for t in pushed if t.meta["label"] == "shipped"
+                 and experiments.push_direction(experiments.trial_push(t).force_n) == "+x")
 push = experiments.trial_push(push_traj)
 print(f"+x push at {push.start_s:.2f} s: failed {push_traj.failed} ({push_traj.failure_reason})")
 before = fastmode.pick(1.0, 0.1)

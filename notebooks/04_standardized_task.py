@@ -52,7 +52,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from go1study import configdoc
+from go1study import configdoc, metrics
 
 sns.set_theme(style="whitegrid")
 pd.set_option("display.max_colwidth", 90)
@@ -149,6 +149,20 @@ ax.set(yscale="log", xlabel="controller", ylabel="vy variance (m²/s²)",
        title="Lateral-velocity variance per seed (dashed: paper)")
 ax.legend(fontsize="small")
 plt.show()
+
+# %% [markdown]
+# ## The gait
+#
+# How the feet meet the ground (`metrics.gait_pattern`, start-up skipped): the fraction of time each
+# foot is down (a trot: about 0.5 each; a foot near 0 or 1 means a three-legged gait), how often
+# the two feet of each diagonal pair agree (a trot: near 1), and how often a foot's contact matches
+# the 2 Hz trot schedule both controllers were given (down in its stance half, up in its swing half).
+
+# %%
+gait_rows = [{"controller": traj.meta["label"], "seed": traj.meta["seed"],
+              **metrics.gait_pattern(traj.frame, after_s=min(WARMUP_S, DURATION_S / 2), cadence_hz=2.0)}
+             for traj in trajectories]
+pd.DataFrame(gait_rows).groupby("controller", sort=False).mean(numeric_only=True).drop(columns="seed").round(2)
 
 # %% [markdown]
 # ## Videos

@@ -161,6 +161,20 @@ def test_run_cached_rejects_bad_arguments(cache):
 
 
 # ---------------------------------------------------------------- controllers
+def test_ppo_action_mode_is_part_of_the_trial_key():
+    sc = _short()
+    keys = {ex.trial_key(ex.ppo(deterministic=d), sc) for d in (None, True, False)}
+    assert len(keys) == 3
+    assert ex.trial_key(ex.ppo(label="a"), sc) == ex.trial_key(ex.ppo(label="b"), sc)
+    with pytest.raises(TypeError, match="ControllerSpec.deterministic"):
+        ex.ppo(deterministic="yes")
+
+
+def test_ppo_spec_builds_a_controller_in_that_mode():
+    assert ex.make_controller(ex.ppo(deterministic=True)).deterministic is True
+    assert ex.make_controller(ex.ppo(deterministic=False)).deterministic is False
+
+
 def test_study_planner_is_tuned_in_full_mode_and_small_in_fast_mode(monkeypatch):
     monkeypatch.delenv("GO1STUDY_FAST", raising=False)
     assert ex.study_planner() == planner.tuned()

@@ -173,3 +173,33 @@ def test_summarize():
     assert s["failure_time_s"] == pytest.approx(3.0)
     assert s["mean_trunk_height_m"] == pytest.approx(0.27)
     assert "cot_paper" in s and s["cot_paper"] >= 0.0
+
+
+def _contact_frame(swing: np.ndarray, t: np.ndarray) -> pd.DataFrame:
+    return pd.DataFrame({"t": t, **{f"contact_{leg}": ~swing[:, i] for i, leg in enumerate(metrics.LEGS)}})
+
+
+def test_gait_pattern_of_the_schedule_itself_and_of_a_three_legged_walk():
+    from go1study import gait
+
+    t = np.round(np.arange(0.0, 4.0, 0.01), 2) + 0.001  # off the phase boundaries
+    swing = gait.trot_reference_heights(gait.phase_at(t, 2.0), 1.0) > 0
+    trot = metrics.gait_pattern(_contact_frame(swing, t), after_s=0.0, cadence_hz=2.0)
+    for leg in metrics.LEGS:
+        assert trot[f"stance_{leg}"] == pytest.approx(0.5, abs=0.02)
+    assert trot["diagonal_FL_RR"] == 1.0 and trot["diagonal_FR_RL"] == 1.0
+    assert trot["schedule_agreement"] == 1.0
+    # Half a cycle late: the same trot, against the schedule everywhere.
+    late = gait.trot_reference_heights(gait.phase_at(t + 0.25, 2.0), 1.0) > 0
+    assert metrics.gait_pattern(_contact_frame(late, t), after_s=0.0, cadence_hz=2.0)["schedule_agreement"] == 0.0
+    # The rear-left foot never lifts.
+    three = swing.copy()
+    three[:, metrics.LEGS.index("RL")] = False
+    out = metrics.gait_pattern(_contact_frame(three, t), after_s=0.0)
+    assert out["stance_RL"] == 1.0 and out["diagonal_FR_RL"] == pytest.approx(0.5, abs=0.02)
+    assert "schedule_agreement" not in out
+
+
+def test_gait_pattern_needs_contact_columns():
+    with pytest.raises(ValueError, match="contact_FL"):
+        metrics.gait_pattern(pd.DataFrame({"t": [0.0, 1.0]}), after_s=0.0)

@@ -108,7 +108,9 @@ class PushConfig:
     enabled: bool = False
     """Apply random horizontal pushes to the trunk."""
     max_force_n: float = 150.0
-    """Largest push magnitude (N); each push draws uniformly from [0, max]."""
+    """Largest push magnitude (N); each push draws uniformly from [min_force_n, max_force_n]."""
+    min_force_n: float = 0.0
+    """Smallest push magnitude (N)."""
     duration_s: float = 0.2
     """Length of each push (s)."""
     interval_s: tuple[float, float] = (2.0, 5.0)
@@ -116,6 +118,7 @@ class PushConfig:
 
     def __post_init__(self):
         check_real("PushConfig.max_force_n", self.max_force_n, min_value=0.0)
+        check_real("PushConfig.min_force_n", self.min_force_n, min_value=0.0, max_value=self.max_force_n)
         check_positive("PushConfig.duration_s", self.duration_s)
         lo, hi = self.interval_s
         check_positive("PushConfig.interval_s[0]", lo)
@@ -300,7 +303,7 @@ class Go1WalkEnv(gym.Env):
         trunk = self.layout.trunk_body
         if t >= self._next_push_t:
             angle = self.np_random.uniform(0, 2 * np.pi)
-            mag = self.np_random.uniform(0, cfg.max_force_n)
+            mag = self.np_random.uniform(cfg.min_force_n, cfg.max_force_n)
             d.xfrc_applied[trunk, :3] = [mag * np.cos(angle), mag * np.sin(angle), 0.0]
             self._push_end_t = t + cfg.duration_s
             self._push_start_t = t

@@ -219,3 +219,20 @@ def test_gait_term_pays_in_full_for_the_grace_after_a_training_push():
         assert u.reward_terms(np.zeros(12))["gait"] == pytest.approx(w.gait)
     finally:
         env.close()
+
+
+def test_training_pushes_draw_between_the_floor_and_the_ceiling():
+    push = go1env.PushConfig(enabled=True, min_force_n=80.0, max_force_n=90.0, interval_s=(0.1, 0.1))
+    env = make(push=push)
+    try:
+        env.reset(seed=1)
+        u = env.unwrapped
+        seen = []
+        for _ in range(60):
+            env.step(np.zeros(12, dtype=np.float32))
+            f = float(np.linalg.norm(u.data.xfrc_applied[u.layout.trunk_body, :2]))
+            if f > 0:
+                seen.append(f)
+        assert seen and min(seen) >= 80.0 - 1e-9 and max(seen) <= 90.0 + 1e-9
+    finally:
+        env.close()

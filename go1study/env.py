@@ -110,7 +110,8 @@ class PushConfig:
     max_force_n: float = 150.0
     """Largest push magnitude (N); each push draws uniformly from [min_force_n, max_force_n]."""
     min_force_n: float = 0.0
-    """Smallest push magnitude (N)."""
+    """Smallest push magnitude (N). Tried with ``rl.tuned()`` at 50 N with pushes every 1-3 s:
+    after 3e6 steps its walk was slower (0.42-0.44 m/s) and fell more, so tuned() keeps 0."""
     duration_s: float = 0.2
     """Length of each push (s)."""
     interval_s: tuple[float, float] = (2.0, 5.0)

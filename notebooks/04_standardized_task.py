@@ -20,10 +20,10 @@
 # drift and the cost of transport, with a mean ± standard deviation across seeds (the paper shows
 # a single run without error bars).
 #
-# **How long it takes.** An estimate for a 2-core machine: 5 seeds × 20 s per controller. PPO runs
-# at about 30× real time (a few seconds in all); MPC at about 0.5× real time, so 100 simulated
-# seconds take about 3.5 minutes; the two videos add about a minute. About **5 minutes** in all
-# (estimate). Trials are cached by their config, so a rerun takes seconds. Fast mode
+# **How long it takes.** On this 2-core machine: 5 seeds × 20 s per controller. PPO runs at about
+# 30× real time (a few seconds in all); MPC at about 0.7× real time, so 100 simulated seconds take
+# about 2.5 minutes; the two videos add about a minute. **About 5 minutes** (measured in the last
+# full run) in all. Trials are cached by their config, so a rerun takes seconds. Fast mode
 # (`GO1STUDY_FAST=1`) runs 1 seed × 2 s with a smaller planner in well under a minute.
 
 # %% tags=["parameters"]

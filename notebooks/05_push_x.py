@@ -19,11 +19,12 @@
 # with the paper's: for +x, an x deviation of 0.4 for RL against 0.65 for MPC and RL settling about
 # 0.25 s sooner; for −x, RL deviates slightly more and takes 0.3 s longer to recover.
 #
-# **How long it takes.** An estimate for a 2-core machine: 2 directions × 5 seeds, each trial about
-# 8 s (the push comes 4 to 6 s into the walk, then 3 s are watched). PPO (about 30× real time) needs
-# seconds; MPC (about 0.5× real time) about 3 minutes; the videos about half a minute: **about 4
-# minutes** (estimate). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`):
-# 1 seed, a push at about 0.5 s, 1.5 s trials, a smaller planner; well under a minute.
+# **How long it takes.** On this 2-core machine: 2 directions × 5 seeds, each trial about 8 s (the
+# push comes 4 to 6 s into the walk, then 3 s are watched). PPO (about 30× real time) needs seconds;
+# MPC (about 0.7× real time) about 3 minutes; the videos about half a minute: **about 5 minutes**
+# (measured in the last full run). Cached trials make a rerun take seconds. Fast mode
+# (`GO1STUDY_FAST=1`): 1 seed, a push at about 0.5 s, 1.5 s trials, a smaller planner; well under a
+# minute.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode

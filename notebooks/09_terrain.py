@@ -21,11 +21,12 @@
 # planner's internal model contains the same ground (its friction and heightfield), while the
 # policy only ever saw the flat floor.
 #
-# **How long it takes.** An estimate for a 2-core machine: 3 scenes × 1 seed × 20 s per controller;
-# the flat walks are those of notebook 04 and come from the cache if it ran. PPO (about 30× real
-# time) needs about 10 s; MPC (about 0.5× real time) about 7 minutes for the two new scenes (3.5 more
-# without notebook 04's cache); the images and videos about a minute: **about 8 minutes**
-# (estimate). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+# **How long it takes.** On this 2-core machine: 3 scenes × 1 seed × 20 s per controller; the flat
+# walks are those of notebook 04 and come from the cache if it ran. PPO (about 30× real time) needs
+# about 10 s; MPC (about 0.7× real time) about a minute for the two new scenes, which it does not
+# finish (half a minute more without notebook 04's cache); the images and videos about a minute:
+# **about 3 minutes** (measured in the
+# last full run). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode

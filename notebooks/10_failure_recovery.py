@@ -20,13 +20,13 @@
 # measure both: recovery after the smallest push (of a ladder of forces) that makes each controller
 # fall, and the RMS torque and range of motion per joint kind while walking and under ±x pushes.
 #
-# **How long it takes.** An estimate for a 2-core machine. Falls: per controller and seed, pushes of
+# **How long it takes.** On this 2-core machine. Falls: per controller and seed, pushes of
 # increasing force until one fails, each trial about 14 s (8 s watched after the push). MPC (about
-# 0.5× real time) needs 2 to 3 minutes for 1 seed, depending on how many rungs of the ladder it
+# 0.7× real time) needs 2 to 3 minutes for 1 seed, depending on how many rungs of the ladder it
 # survives; PPO (about 30× real time) under a minute. Joint usage reuses notebook 04's walks and
 # notebook 05's pushes from the cache (about 6 more minutes of MPC without them); videos about a
-# minute: **about 5 to 15 minutes** (estimate). Fast mode (`GO1STUDY_FAST=1`): 1 seed, short trials,
-# a smaller planner.
+# minute: **about 2 minutes** (measured in the last full run). Fast mode (`GO1STUDY_FAST=1`): 1
+# seed, short trials, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode

@@ -19,10 +19,10 @@
 # assumption that failure is monotone in the force, and how our limits compare with the paper's:
 # RL +x 520, −x 950, +y 210, −y 250 N; MPC +x 260, −x 330, +y 290, −y 340 N.
 #
-# **How long it takes.** On this 2-core machine: 1 seed (the paper also ran one) × 4 directions per
+# **How long it takes.** On this 2-core machine: 3 seeds (the paper ran one) × 4 directions per
 # controller, each search about 9 trials of about 8 s (from 0 N and 1200 N down to a 10 N bracket).
 # PPO (about 30× real time) needs under a minute; MPC (about 0.7× real time) about 8 minutes.
-# **About 10 minutes** (measured in the last full run) in all; every probe is cached, so an
+# **About 22 minutes** (measured, from an empty cache) in all; every probe is cached, so an
 # interrupted run resumes where it stopped. Fast mode (`GO1STUDY_FAST=1`): 1 seed, 1.5 s trials, a
 # 300 N bracket, a smaller planner.
 
@@ -30,7 +30,7 @@
 from go1study import experiments, fastmode
 
 FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0], [0])
+SEEDS = fastmode.pick([0, 1, 2], [0])
 DIRECTIONS = ("+x", "-x", "+y", "-y")
 PUSH_DURATION_S = 0.2
 #: The bisection's bracket (N) and the width at which it stops (N).

@@ -19,16 +19,16 @@
 # make differently: the mass (the paper's 12.0 kg or the model's own) and whether negative
 # (braking) power counts as zero or as |τ·q̇|.
 #
-# **How long it takes.** On this 2-core machine: 2 seeds × 50 s per controller. PPO (about 30× real
-# time) needs about 10 s; MPC (about 0.7× real time) about 2.5 minutes: **about 3 minutes** (measured
-# in the last full run). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`): 1
-# seed × 2 s with a smaller planner.
+# **How long it takes.** On this 2-core machine: 3 seeds × 50 s per controller. PPO (about 30× real
+# time) needs about 10 s; MPC (about 0.7× real time) about 4 minutes: **about 4 minutes** in all
+# (measured, from an empty cache). Cached trials make a rerun take seconds. Fast mode
+# (`GO1STUDY_FAST=1`): 1 seed × 2 s with a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
 FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0, 1], [0])
+SEEDS = fastmode.pick([0, 1, 2], [0])
 #: The paper's walk: 50 s at 0.5 m/s along +x on flat ground.
 DURATION_S = fastmode.pick(50.0, 2.0)
 COMMAND_VX_MPS = 0.5

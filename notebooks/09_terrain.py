@@ -21,19 +21,18 @@
 # planner's internal model contains the same ground (its friction and heightfield), while the
 # policy only ever saw the flat floor.
 #
-# **How long it takes.** On this 2-core machine: 3 scenes × 1 seed × 20 s per controller; the flat
+# **How long it takes.** On this 2-core machine: 3 scenes × 3 seeds × 20 s per controller; the flat
 # walks are those of notebook 04 and come from the cache if it ran. PPO (about 30× real time) needs
-# about 10 s; MPC (about 0.7× real time) about a minute for the two new scenes, which it does not
-# finish (half a minute more without notebook 04's cache); the images and videos about a minute:
-# **about 3 minutes** (measured in the
-# last full run). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+# about 10 s; MPC (about 0.7× real time) about 4 minutes for the two new scenes (1.5 more without
+# notebook 04's cache); the images and videos a few minutes: **about 8 minutes** in all (measured,
+# from an empty cache). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 from go1study import model as go1
 
 FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0], [0])
+SEEDS = fastmode.pick([0, 1, 2], [0])
 DURATION_S = fastmode.pick(20.0, 2.0)
 WARMUP_S = fastmode.pick(2.0, 0.5)
 #: Foot friction of the slippery floor (the authors used 0.1 to 0.3) and the height of the uneven

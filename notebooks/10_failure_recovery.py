@@ -22,17 +22,17 @@
 #
 # **How long it takes.** On this 2-core machine. Falls: per controller and seed, pushes of
 # increasing force until one fails, each trial about 14 s (8 s watched after the push). MPC (about
-# 0.7× real time) needs 2 to 3 minutes for 1 seed, depending on how many rungs of the ladder it
+# 0.7× real time) needs 2 to 3 minutes per seed, depending on how many rungs of the ladder it
 # survives; PPO (about 30× real time) under a minute. Joint usage reuses notebook 04's walks and
 # notebook 05's pushes from the cache (about 6 more minutes of MPC without them); videos about a
-# minute: **about 2 minutes** (measured in the last full run). Fast mode (`GO1STUDY_FAST=1`): 1
+# minute: **about 6 minutes** (measured, from an empty cache). Fast mode (`GO1STUDY_FAST=1`): 1
 # seed, short trials, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
 FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0], [0])
+SEEDS = fastmode.pick([0, 1, 2], [0])
 #: The fall: a push along FALL_DIRECTION, trying each force (N) in turn until the robot fails;
 #: the paper's −x push nearly grounded the RL robot's base already at 150 N.
 FALL_DIRECTION = "-x"

@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from go1study import gait
 from go1study._validate import check_array, check_bool, check_positive, check_real
+from go1study.model import LEGS
 
 #: The paper's mass for the cost of transport (kg) and gravity (m/s²).
 PAPER_MASS_KG = 12.0
@@ -227,8 +229,7 @@ def rms_torque_by_joint_kind(frame: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-#: Leg order of the runner's contact columns, and the trot's diagonal pairs.
-LEGS = ("FL", "FR", "RL", "RR")
+#: The trot's diagonal leg pairs.
 DIAGONALS = (("FL", "RR"), ("FR", "RL"))
 
 
@@ -253,8 +254,6 @@ def gait_pattern(frame: pd.DataFrame, *, after_s: float = 2.0, cadence_hz: float
     for a, b in DIAGONALS:
         out[f"diagonal_{a}_{b}"] = float((c[:, LEGS.index(a)] == c[:, LEGS.index(b)]).mean())
     if cadence_hz is not None:
-        from go1study import gait
-
         check_positive("cadence_hz", cadence_hz)
         swing = gait.trot_reference_heights(gait.phase_at(f["t"].to_numpy(), cadence_hz), 1.0) > 0
         out["schedule_agreement"] = float((c != swing).mean())

@@ -294,15 +294,14 @@ class PredictiveSampler:
         wall0 = _time.perf_counter()
         t = float(data.time)
         self._copy_state(data)
-        nominal = interpolate(self.plan_t0 + self.knot_offsets, self.plan_knots, t + self.knot_offsets,
-                              self.config.interpolation)
-        knots = self.knots
-        knots[0] = nominal
-        # Runners-up of the last replan (refinement option), resampled like the nominal.
+        # The previous best (and, as a refinement option, the last replan's runners-up), resampled
+        # at the current time in one call: plans are stacked along the values' second axis.
         kept = len(self.runners_up)
-        for i in range(kept):
-            knots[1 + i] = interpolate(self.plan_t0 + self.knot_offsets, self.runners_up[i], t + self.knot_offsets,
-                                       self.config.interpolation)
+        previous = np.concatenate([self.plan_knots[None], self.runners_up]) if kept else self.plan_knots[None]
+        knots = self.knots
+        knots[:1 + kept] = interpolate(self.plan_t0 + self.knot_offsets, previous.swapaxes(0, 1),
+                                       t + self.knot_offsets, self.config.interpolation).swapaxes(0, 1)
+        nominal = knots[0].copy()
         fresh = self.N - 1 - kept
         if self.config.antithetic:
             half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu)) * self.sigma

@@ -78,6 +78,16 @@ def _gait(b: RolloutBatch) -> np.ndarray:
     return b.feet_pos()[..., 2] - go1.FOOT_RADIUS_M - ref
 
 
+def _contact_schedule(b: RolloutBatch) -> np.ndarray:
+    # Each foot's load, as a fraction of contact_force_n and capped at 1, minus the schedule's
+    # stance flag: a stance foot that hovers or carries nothing costs as much as a swing foot
+    # left on the ground. Foot heights alone cannot say this: a centimetre is almost free.
+    p = b.params
+    load = np.stack([b.sensor(f"foot_force_{leg}")[..., 0] for leg in go1.LEGS], axis=-1)
+    stance = gait.trot_reference_heights(gait.phase_at(b.time, p.cadence_hz), 1.0) <= 0
+    return np.minimum(load / p.contact_force_n, 1.0) - stance
+
+
 def _balance(b: RolloutBatch) -> np.ndarray:
     com = b.sensor("com_pos")
     vel = b.sensor("com_vel")
@@ -145,6 +155,8 @@ RESIDUALS = {
     "upright": (_upright, "trunk z-axis minus world z (3)"),
     "height": (_height, "trunk height above the mean foot height minus height_m (1, m)"),
     "gait": (_gait, "foot clearance minus the trot schedule's reference height (4, m)"),
+    "contact_schedule": (_contact_schedule, "each foot's load over contact_force_n (capped at 1) minus the "
+                                            "trot schedule's stance flag (4)"),
     "balance": (_balance, "capture point minus mean foot position, horizontal (2, m)"),
     "effort": (_effort, "servo torque over its limit, from kp·(target − q) − kv·q̇ (12)"),
     "posture": (_posture, "joint angles minus home (12, rad)"),
@@ -203,6 +215,9 @@ class CostParams:
     """Peak foot clearance of the schedule (m)."""
     lateral_target_m: float = 0.0
     """Lateral position the ``lateral`` residual holds (m)."""
+    contact_force_n: float = 40.0
+    """Normal force (N) at which ``contact_schedule`` counts a foot as fully loaded (the Go1 weighs
+    about 125 N, so about 60 N per stance foot of a trot)."""
     knee_clearance_m: float = 0.08
     """Knee height above the ground below which ``knee_clearance`` costs (m)."""
     shin_clearance_m: float = 0.04
@@ -276,7 +291,15 @@ def paper_task() -> Cost:
 
 
 def walking() -> Cost:
-    """A walking cost in the spirit of MJPC's quadruped task, with a 2 Hz trot schedule."""
+    """A walking cost in the spirit of MJPC's quadruped task, with a 2 Hz trot schedule.
+
+    ``contact_schedule`` is not in it. Added with ``planner.tuned()`` (3 seeds x 20 s walks) it
+    brings the feet closer to the schedule (``metrics.gait_pattern``'s schedule agreement) but
+    costs walks. Without it: agreement 0.56-0.58, no fall. Weight 0.1: 0.61-0.62 in the two walks
+    that lasted, one fell at 2.6 s. Weight 0.3: 0.69-0.70 where it walked, two of three fell (5.4 s,
+    8.2 s). Weight 1.0: 0.70-0.77, one fell (5.7 s). With a 0.4 s horizon, weight 0.3: 0.60-0.64,
+    one fell (8.5 s).
+    """
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),
         CostTerm("height", 300.0, "quadratic"),

@@ -13,9 +13,9 @@ same way, so a policy sees the same numbers in both.
 The observation is proprioception plus the command (52 numbers, see
 :data:`OBS_LAYOUT`). The reward is a weighted sum of the terms in
 :class:`RewardConfig`, clipped at zero so that staying alive is always worth
-something; an episode terminates on the paper's failure (a robot geom other
-than a foot touching the ground), when the trunk tips past 70°, or when the
-simulation diverges.
+something, plus an ``alive`` bonus added after the clip; an episode
+terminates on the paper's failure (a robot geom other than a foot touching
+the ground), when the trunk tips past 70°, or when the simulation diverges.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 
 from go1study import model as go1
 from go1study.gait import trot_reference_heights
-from go1study._validate import check_positive, check_real
+from go1study._validate import check_int, check_positive, check_real
 
 #: Observation blocks in order, with their sizes.
 OBS_LAYOUT = (
@@ -90,6 +90,9 @@ class RewardConfig:
     150 N pushes and a slower walk (0.42 m/s), so it is off in ``rl.tuned()``."""
     termination: float = -2.0
     """Added once when an episode terminates on failure (not clipped)."""
+    alive: float = 0.0
+    """Added every step the robot has not failed, after the clip at zero: while it recovers from a
+    push every other term is clipped away, and this is what still says that staying up pays."""
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -110,17 +113,25 @@ class PushConfig:
     max_force_n: float = 150.0
     """Largest push magnitude (N); each push draws uniformly from [min_force_n, max_force_n]."""
     min_force_n: float = 0.0
-    """Smallest push magnitude (N). Tried with ``rl.tuned()`` at 50 N with pushes every 1-3 s:
-    after 3e6 steps its walk was slower (0.42-0.44 m/s) and fell more, so tuned() keeps 0."""
+    """Smallest push magnitude (N). ``rl.tuned()`` uses 100 N (with pushes every 2-5 s), so that
+    most training pushes are as hard as the 150 N test push. At 50 N with pushes every 1-3 s (and no
+    ``alive`` bonus) the walk was slower (0.42-0.44 m/s) and fell more."""
     duration_s: float = 0.2
     """Length of each push (s)."""
     interval_s: tuple[float, float] = (2.0, 5.0)
     """Time between pushes, drawn uniformly from this range (s)."""
+    ramp_steps: int = 0
+    """Curriculum: over each env's first ``ramp_steps`` control steps (counted across episodes), the
+    largest push grows linearly from ``min_force_n`` to ``max_force_n``, so the policy learns to walk
+    before it is shoved hard (0: full range from the start). Tried with ``rl.tuned()`` ramping to
+    300 N over 120,000 steps (64% of training): 9 of 20 test pushes (150 N) failed with mean and with
+    sampled actions, against 13 and 6 without it, so tuned() does not ramp."""
 
     def __post_init__(self):
         check_real("PushConfig.max_force_n", self.max_force_n, min_value=0.0)
         check_real("PushConfig.min_force_n", self.min_force_n, min_value=0.0, max_value=self.max_force_n)
         check_positive("PushConfig.duration_s", self.duration_s)
+        check_int("PushConfig.ramp_steps", self.ramp_steps, min_value=0)
         lo, hi = self.interval_s
         check_positive("PushConfig.interval_s[0]", lo)
         check_real("PushConfig.interval_s[1]", hi, min_value=lo)
@@ -259,6 +270,7 @@ class Go1WalkEnv(gym.Env):
         self._max_steps = int(round(config.episode_s / config.control_dt_s))
         self._renderer = None
         self._steps = 0
+        self._lifetime_steps = 0  # control steps over all episodes (the push curriculum's clock)
         self._next_push_t = np.inf
         self._push_end_t = -np.inf
         self._push_start_t = -np.inf
@@ -304,13 +316,20 @@ class Go1WalkEnv(gym.Env):
         trunk = self.layout.trunk_body
         if t >= self._next_push_t:
             angle = self.np_random.uniform(0, 2 * np.pi)
-            mag = self.np_random.uniform(cfg.min_force_n, cfg.max_force_n)
+            mag = self.np_random.uniform(cfg.min_force_n, self.push_max_force_n())
             d.xfrc_applied[trunk, :3] = [mag * np.cos(angle), mag * np.sin(angle), 0.0]
             self._push_end_t = t + cfg.duration_s
             self._push_start_t = t
             self._schedule_push()
         elif t >= self._push_end_t:
             d.xfrc_applied[trunk, :3] = 0.0
+
+    def push_max_force_n(self) -> float:
+        """The largest training push now (N): ``max_force_n``, or less while the curriculum ramps."""
+        cfg = self.config.push
+        if cfg.ramp_steps <= 0 or self._lifetime_steps >= cfg.ramp_steps:
+            return cfg.max_force_n
+        return cfg.min_force_n + (cfg.max_force_n - cfg.min_force_n) * self._lifetime_steps / cfg.ramp_steps
 
     def step(self, action):
         m, d, cfg = self.model, self.data, self.config
@@ -323,6 +342,7 @@ class Go1WalkEnv(gym.Env):
             mujoco.mj_step(m, d, nstep=self._nstep - 1)
         mujoco.mj_step1(m, d)
         self._steps += 1
+        self._lifetime_steps += 1
 
         info = {}
         w = d.warning
@@ -342,6 +362,8 @@ class Go1WalkEnv(gym.Env):
         if terminated:
             reward += cfg.reward.termination
             info["failure_reason"] = contact or "tipped over"
+        else:
+            reward += cfg.reward.alive
         truncated = self._steps >= self._max_steps
         self._last_action = action
         info["reward_terms"] = terms

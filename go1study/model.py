@@ -245,6 +245,14 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
         site = spec.body(f"{leg}_calf").add_site()
         site.name, site.pos, site.group = f"shin_{leg}", [0.014, 0.0, -0.15], 5
         add(f"shin_pos_{leg}", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, f"shin_{leg}")
+    for leg in LEGS:
+        # Normal force on the foot: a touch sensor sums the contacts inside its site, so the site is
+        # a sphere a little larger than the foot, at the foot's centre.
+        foot = spec.geom(leg)
+        site = foot.parent.add_site()
+        site.name, site.pos, site.group = f"foot_touch_{leg}", list(foot.pos), 5
+        site.type, site.size = mujoco.mjtGeom.mjGEOM_SPHERE, [FOOT_RADIUS_M + 0.01, 0, 0]
+        add(f"foot_force_{leg}", S.mjSENS_TOUCH, O.mjOBJ_SITE, f"foot_touch_{leg}")
 
 
 def _add_ground(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:

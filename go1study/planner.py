@@ -137,6 +137,12 @@ class PlannerConfig:
     every replan; later knots still explore and reach the present through the next replans.
     Measured with ``tuned()``: False falls within 3 s in 5 of 5 seeds (the planner loses its
     feedback), so it stays True."""
+    wide_exploration: float = 0.0
+    """Refinement: the second half of the noisy candidates explore with this std (fraction of half
+    the control range) instead of ``exploration``, so each replan tries both small corrections and
+    large ones (0: every candidate uses ``exploration``). Tried on the 9 push trials that
+    ``tuned()`` misses and 3 walks of 20 s: 0.3 beside exploration 0.15 fell in 3 of the 9 and in
+    2 of the 3 walks; beside exploration 0.1, in 4 of the 9 (walks fine). Off in ``tuned()``."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
@@ -152,6 +158,7 @@ class PlannerConfig:
         check_int("PlannerConfig.n_knots", self.n_knots, min_value=1, max_value=32)
         check_choice("PlannerConfig.interpolation", self.interpolation, INTERPOLATIONS)
         check_real("PlannerConfig.exploration", self.exploration, min_value=0.0, max_value=2.0)
+        check_real("PlannerConfig.wide_exploration", self.wide_exploration, min_value=0.0, max_value=2.0)
         check_positive("PlannerConfig.replan_period_s", self.replan_period_s)
         check_positive("PlannerConfig.control_dt_s", self.control_dt_s)
         check_int("PlannerConfig.solver_iterations", self.solver_iterations, min_value=1)
@@ -193,6 +200,12 @@ def tuned() -> PlannerConfig:
     more authority over the immediate action, which is how it catches a stumble. The
     pyramidal cone makes each planning step about 1.45x cheaper than the simulation's
     elliptic one, with no more falls (at exploration 0.1: 4 of 5 elliptic, 3 of 5 pyramidal).
+
+    Tried against the 150 N pushes, on the 9 of 20 push trials (notebooks 05 and 06) where this
+    preset fails or is slow to get back to 0.5 m/s (3 of them fall): velocity weight 3 fell in 3,
+    balance weight 2 in 3 (2 before the push), 48 candidates in 3, a 0.4 s horizon with 5 knots in 1
+    (but it fell in 2 of 3 plain 20 s walks, at about 16 s), 0.4 s with velocity weight 3 in 6. None
+    was kept: each moves the failures around rather than removing them.
     """
     return PlannerConfig(n_samples=32, horizon_s=0.3, planning_timestep_s=0.01, n_knots=4,
                          interpolation="cubic", exploration=0.15, replan_period_s=0.01,
@@ -308,6 +321,8 @@ class PredictiveSampler:
             noise = np.concatenate([half, -half])[:fresh]
         else:
             noise = self.rng.standard_normal((fresh, self.K, self.model.nu)) * self.sigma
+        if self.config.wide_exploration > 0 and self.config.exploration > 0:
+            noise[fresh // 2:] *= self.config.wide_exploration / self.config.exploration
         np.clip(nominal + noise, self.lo, self.hi, out=knots[1 + kept:])
         costs = self._rollout(knots)
         best = int(np.argmin(costs))

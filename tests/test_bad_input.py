@@ -195,6 +195,7 @@ CASES = {
     "env scene as a name": (lambda: gym.make("go1study/Go1Walk-v0", scene="icy"), TypeError, r"EnvConfig\.scene must be a SceneConfig .*'icy'"),
     "env render mode": (lambda: go1env.Go1WalkEnv(render_mode="human"), ValueError, r"render_mode must be None or 'rgb_array', got 'human'"),
     "env negative push force": (lambda: go1env.PushConfig(max_force_n=-1.0), ValueError, r"PushConfig\.max_force_n must be >= 0\.0, got -1\.0"),
+    "env push ramp negative": (lambda: go1env.PushConfig(ramp_steps=-5), ValueError, r"PushConfig\.ramp_steps must be >= 0, got -5"),
     "env push floor above its ceiling": (lambda: go1env.PushConfig(max_force_n=100.0, min_force_n=150.0), ValueError,
                                          r"PushConfig\.min_force_n must be <= 100\.0, got 150\.0"),
     # ---- config tables

@@ -15,8 +15,8 @@ from go1study import planner as plannerlib
 
 N, H = 2, 3
 #: Residual dimension of each term (what RESIDUALS' descriptions promise).
-DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "effort": 12, "posture": 12, "velocity": 2,
-        "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "shin_clearance": 4, "control": 12}
+DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "contact_schedule": 4, "effort": 12, "posture": 12,
+        "velocity": 2, "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "shin_clearance": 4, "control": 12}
 
 
 @pytest.fixture(scope="module")
@@ -125,6 +125,16 @@ def test_knee_clearance_grows_as_a_knee_drops(layout):
     ground = 0.05 - go1.FOOT_RADIUS_M
     r = residual("knee_clearance", b)[0, 0]
     np.testing.assert_allclose(r, [0.08 - (0.05 - ground), 0.0, 0.0, 0.0])
+
+
+def test_contact_schedule_scores_each_foot_load_against_the_trot(layout):
+    # At t = 0.125 s (phase 0.25 at 2 Hz) FL and RR are in swing, FR and RL in stance.
+    loads = {"FL": 0.0, "FR": 20.0, "RL": 100.0, "RR": 60.0}
+    b = make_batch(layout, **{f"foot_force_{leg}": f for leg, f in loads.items()})
+    b.time[...] = 0.125
+    np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [0.0, 0.5 - 1.0, 1.0 - 1.0, 1.0])
+    b.time[...] = 0.375  # phase 0.75: the pairs swap
+    np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [-1.0, 0.5, 1.0, 1.0 - 1.0])
 
 
 def test_height_uses_the_target(layout):

@@ -236,3 +236,64 @@ def test_training_pushes_draw_between_the_floor_and_the_ceiling():
         assert seen and min(seen) >= 80.0 - 1e-9 and max(seen) <= 90.0 + 1e-9
     finally:
         env.close()
+
+
+def test_push_curriculum_ramps_the_largest_push_across_episodes():
+    push = go1env.PushConfig(enabled=True, min_force_n=20.0, max_force_n=220.0, ramp_steps=100)
+    env = make(push=push)
+    try:
+        u = env.unwrapped
+        env.reset(seed=0)
+        assert u.push_max_force_n() == pytest.approx(20.0)
+        for _ in range(50):
+            env.step(np.zeros(12, dtype=np.float32))
+        assert u.push_max_force_n() == pytest.approx(120.0)
+        env.reset(seed=1)  # the curriculum's clock survives resets
+        assert u.push_max_force_n() == pytest.approx(120.0)
+        for _ in range(80):
+            _, _, term, trunc, _ = env.step(np.zeros(12, dtype=np.float32))
+            if term or trunc:
+                env.reset()
+        assert u.push_max_force_n() == pytest.approx(220.0)
+    finally:
+        env.close()
+
+
+def test_ramped_training_pushes_stay_under_the_current_ceiling():
+    push = go1env.PushConfig(enabled=True, max_force_n=300.0, interval_s=(0.1, 0.1), ramp_steps=10_000)
+    env = make(push=push)
+    try:
+        env.reset(seed=3)
+        u = env.unwrapped
+        seen = []
+        for _ in range(60):
+            env.step(np.zeros(12, dtype=np.float32))
+            f = float(np.linalg.norm(u.data.xfrc_applied[u.layout.trunk_body, :2]))
+            if f > 0:
+                seen.append((f, u.push_max_force_n()))
+        assert seen and all(f <= ceiling + 1e-9 for f, ceiling in seen)
+        # 60 steps into a 10,000-step ramp the ceiling is at most 300 N * 60 / 10,000 = 1.8 N.
+        assert max(f for f, _ in seen) <= 1.8 + 1e-9
+    finally:
+        env.close()
+
+
+def test_alive_bonus_is_added_after_the_clip_while_standing_only():
+    rewards = {}
+    for alive in (0.0, 1.0):
+        env = make(reward=go1env.RewardConfig(alive=alive))
+        try:
+            env.reset(seed=0)
+            rewards[alive] = [env.step(np.zeros(12, dtype=np.float32))[1] for _ in range(5)]
+        finally:
+            env.close()
+    np.testing.assert_allclose(np.array(rewards[1.0]) - np.array(rewards[0.0]), 1.0, atol=1e-9)
+    # A heavily negative step is clipped to 0 first, and the bonus comes on top of that clip.
+    env = make(reward=go1env.RewardConfig(alive=0.5, pose=-1e6))
+    try:
+        env.reset(seed=0)
+        _, reward, terminated, _, _ = env.step(np.ones(12, dtype=np.float32))
+        assert not terminated
+        assert reward == pytest.approx(0.5)
+    finally:
+        env.close()

@@ -208,6 +208,21 @@ def test_antithetic_noise_comes_in_mirrored_pairs(home_state):
         ps.close()
 
 
+def test_wide_exploration_widens_the_second_half_of_the_noisy_candidates(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=401, exploration=0.001, wide_exploration=0.01))
+    try:
+        ps.plan(data)
+        knots = ps.rollout_candidates()["knots"]
+        dev = knots[1:] - knots[0]  # 400 noisy candidates: 200 narrow, then 200 wide
+        sigma = 0.5 * (ps.hi - ps.lo)
+        narrow, wide = (dev[:200] / sigma).std(), (dev[200:] / sigma).std()
+        assert narrow == pytest.approx(0.001, rel=0.1)
+        assert wide == pytest.approx(0.01, rel=0.1)
+    finally:
+        ps.close()
+
+
 def test_kept_elites_are_last_replans_runners_up_resampled(home_state):
     _, data = home_state
     ps = sampler(dataclasses.replace(TINY, n_samples=6, keep_elites=2))
@@ -268,6 +283,7 @@ BAD_CONFIGS = {
     "too many kept elites": ({"n_samples": 4, "keep_elites": 4}, ValueError, "keep_elites"),
     "antithetic as text": ({"antithetic": "yes"}, TypeError, "antithetic"),
     "first-knot flag as a number": ({"perturb_first_knot": 1}, TypeError, "perturb_first_knot"),
+    "wide exploration negative": ({"wide_exploration": -0.2}, ValueError, "wide_exploration"),
     "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
     "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),

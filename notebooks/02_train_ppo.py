@@ -108,8 +108,9 @@ pd.DataFrame(env_rows).set_index("preset").T
 # ## The reward
 #
 # The reward of each control step is a weighted sum of the terms below, clipped at zero (staying
-# alive is always worth something); a failure ends the episode with the `termination` penalty. A
-# weight of 0 disables a term. Positive terms reward tracking the command and the trot schedule
+# alive is always worth something), plus the `alive` bonus on top of the clip: right after a hard
+# push every other term is clipped away, and the bonus is what still pays for staying up. A failure
+# ends the episode with the `termination` penalty. A weight of 0 disables a term. Positive terms reward tracking the command and the trot schedule
 # (the feet follow the same 2 Hz clock the planner's gait cost uses, and the policy sees the clock
 # in its observation); negative terms penalize vertical bouncing, tilting, crouching, heading
 # drift, torque, jerky actions and straying from the home pose. The values of the shipped policy,
@@ -187,9 +188,12 @@ plt.show()
 # the paper's RL has a lateral velocity variance of 0.0012 m²/s².
 
 # %%
-print("evaluation.json of the shipped policy:", json.loads((SHIPPED / "evaluation.json").read_text()))
+evaluation = json.loads((SHIPPED / "evaluation.json").read_text())
+print("evaluation.json of the shipped policy:", evaluation)
+# The other action mode, for comparison.
+other = "sampled actions" if evaluation["deterministic"] else "mean action"
 specs = [experiments.ppo(SHIPPED, label="shipped"),
-         experiments.ppo(SHIPPED, label="shipped, mean action", deterministic=True)]
+         experiments.ppo(SHIPPED, label=f"shipped, {other}", deterministic=not evaluation["deterministic"])]
 specs += [experiments.ppo(path, label=f"rl.{name}() here") for name, path in trained.items()]
 walks = []
 walk_table = experiments.sweep(specs, [experiments.walk_scenario(s, duration_s=EVAL_S) for s in EVAL_SEEDS],

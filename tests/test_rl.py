@@ -94,6 +94,11 @@ def test_the_shipped_policy_loads_and_acts():
     assert meta["total_timesteps"] >= rl.load_config(shipped).total_timesteps
 
 
+def test_the_shipped_policy_was_trained_with_the_tuned_preset():
+    # Notebook 02 reuses the shipped folder as the result of training rl.tuned(): they must agree.
+    assert rl.load_config(paths.POLICY_DIR / "ppo_tuned") == rl.tuned()
+
+
 def test_cli_trains_a_preset(tmp_path):
     rl.main(["train", "--preset", "paper", "--timesteps", "128", "--out", str(tmp_path), "--seed", "3"])
     cfg = rl.load_config(tmp_path)

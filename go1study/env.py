@@ -113,9 +113,9 @@ class PushConfig:
     max_force_n: float = 150.0
     """Largest push magnitude (N); each push draws uniformly from [min_force_n, max_force_n]."""
     min_force_n: float = 0.0
-    """Smallest push magnitude (N). ``rl.tuned()`` uses 100 N (with pushes every 2-5 s), so that
-    most training pushes are as hard as the 150 N test push. At 50 N with pushes every 1-3 s (and no
-    ``alive`` bonus) the walk was slower (0.42-0.44 m/s) and fell more."""
+    """Smallest push magnitude (N). At 50 N with pushes every 1-3 s the walk of ``rl.tuned()`` was
+    slower (0.42-0.44 m/s) and fell more; at 100 N with the ``alive`` bonus see ``rl.tuned()``'s
+    docstring. tuned() keeps 0."""
     duration_s: float = 0.2
     """Length of each push (s)."""
     interval_s: tuple[float, float] = (2.0, 5.0)

@@ -96,25 +96,24 @@ def paper() -> PPOConfig:
 
 
 def tuned() -> PPOConfig:
-    """What walks here: 16 envs, larger rollouts and batches, hard pushes during training.
+    """What walks here: 16 envs, larger rollouts and batches, pushes of up to 200 N during training.
 
-    The reward adds an ``alive`` bonus of 1 per step (after the clip at zero) and weighs velocity
-    tracking 3 (the env default is 1.5); training pushes draw 100-200 N (the paper's test push is
-    150 N) in a random horizontal direction every 2-5 s. Measured on the 150 N x 0.2 s test pushes
-    (5 seeds x 4 directions, notebooks 05-06), one training run each, 3e6 steps:
+    Other settings tried against the 150 N x 0.2 s test pushes (5 seeds x 4 directions, notebooks
+    05-06; one 3e6-step training run each, so one sample of a noisy outcome). This preset: sampled
+    actions fail 6 of 20 and meet the push bar in 12 of 20, walking at 0.48-0.50 m/s with a trot
+    (schedule agreement 0.74).
 
-    * pushes of 0-200 N, no bonus, tracking 1.5 (the previous preset): 6 of 20 failed (sampled
-      actions), 12 of 20 met the push bar; walks at 0.48-0.50 m/s;
-    * 100-200 N with the bonus, tracking 1.5: the mean action survived all 20 but walked at
-      0.43-0.44 m/s, so only 11 of 20 got back to 0.5 m/s in time;
-    * that with tracking 3 (this preset): sampled actions fail 3 of 20 and meet the bar in 17 of 20,
-      walking at 0.445-0.465 m/s; its mean action falls within 2 s;
-    * that with ``log_std_init`` -1.5 (less action noise): sampled actions fail 9 of 20, and the
-      mean action stalls (0.04-0.20 m/s) in 3 of 5 walks;
-    * tracking kernel width 0.1 instead of 0.25 (weight 2): the mean action stands still;
+    * an ``alive`` bonus of 1 and pushes of 100-200 N: the mean action survived all 20 pushes but
+      walked at 0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s;
+    * that with velocity tracking weight 3: sampled actions fail 3 of 20 and meet the bar in 17 of
+      20, but walk at 0.445-0.465 m/s (under the 0.45 bar in 2 of 5 seeds), the gait loses its trot
+      (diagonal pairs agree 0.53 and 0.48 of the time, schedule agreement 0.59) and the mean action
+      tips over within 2 s. Not shipped: it trades the walking and gait bars for pushes;
+    * that with ``log_std_init`` -1.5: sampled actions fail 9 of 20; the mean action stalls
+      (0.04-0.20 m/s) in 3 of 5 walks;
+    * a tracking kernel of width 0.1 instead of 0.25 (weight 2): the mean action stands still;
     * a push curriculum ramping to 300 N (``PushConfig.ramp_steps``): 9 of 20 failed.
     """
-    env = go1env.default_config()
     return PPOConfig(
         total_timesteps=3_000_000,
         n_envs=16,
@@ -130,9 +129,7 @@ def tuned() -> PPOConfig:
         log_std_init=-1.0,
         normalize_obs=True,
         normalize_reward=True,
-        env=dataclasses.replace(
-            env, reward=dataclasses.replace(env.reward, alive=1.0, tracking_lin_vel=3.0),
-            push=go1env.PushConfig(enabled=True, min_force_n=100.0, max_force_n=200.0)),
+        env=dataclasses.replace(go1env.default_config(), push=go1env.PushConfig(enabled=True, max_force_n=200.0)),
     )
 
 

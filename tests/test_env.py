@@ -221,21 +221,27 @@ def test_gait_term_pays_in_full_for_the_grace_after_a_training_push():
         env.close()
 
 
-def test_training_pushes_draw_between_the_floor_and_the_ceiling():
-    push = go1env.PushConfig(enabled=True, min_force_n=80.0, max_force_n=90.0, interval_s=(0.1, 0.1))
+def applied_pushes(push: go1env.PushConfig, *, seed: int, steps: int = 60) -> list[tuple[float, float]]:
+    """(push magnitude, the env's ceiling at that step) for every step with a push acting."""
     env = make(push=push)
     try:
-        env.reset(seed=1)
+        env.reset(seed=seed)
         u = env.unwrapped
         seen = []
-        for _ in range(60):
+        for _ in range(steps):
             env.step(np.zeros(12, dtype=np.float32))
             f = float(np.linalg.norm(u.data.xfrc_applied[u.layout.trunk_body, :2]))
             if f > 0:
-                seen.append(f)
-        assert seen and min(seen) >= 80.0 - 1e-9 and max(seen) <= 90.0 + 1e-9
+                seen.append((f, u.push_max_force_n()))
+        return seen
     finally:
         env.close()
+
+
+def test_training_pushes_draw_between_the_floor_and_the_ceiling():
+    push = go1env.PushConfig(enabled=True, min_force_n=80.0, max_force_n=90.0, interval_s=(0.1, 0.1))
+    forces = [f for f, _ in applied_pushes(push, seed=1)]
+    assert forces and min(forces) >= 80.0 - 1e-9 and max(forces) <= 90.0 + 1e-9
 
 
 def test_push_curriculum_ramps_the_largest_push_across_episodes():
@@ -261,21 +267,10 @@ def test_push_curriculum_ramps_the_largest_push_across_episodes():
 
 def test_ramped_training_pushes_stay_under_the_current_ceiling():
     push = go1env.PushConfig(enabled=True, max_force_n=300.0, interval_s=(0.1, 0.1), ramp_steps=10_000)
-    env = make(push=push)
-    try:
-        env.reset(seed=3)
-        u = env.unwrapped
-        seen = []
-        for _ in range(60):
-            env.step(np.zeros(12, dtype=np.float32))
-            f = float(np.linalg.norm(u.data.xfrc_applied[u.layout.trunk_body, :2]))
-            if f > 0:
-                seen.append((f, u.push_max_force_n()))
-        assert seen and all(f <= ceiling + 1e-9 for f, ceiling in seen)
-        # 60 steps into a 10,000-step ramp the ceiling is at most 300 N * 60 / 10,000 = 1.8 N.
-        assert max(f for f, _ in seen) <= 1.8 + 1e-9
-    finally:
-        env.close()
+    seen = applied_pushes(push, seed=3)
+    assert seen and all(f <= ceiling + 1e-9 for f, ceiling in seen)
+    # 60 steps into a 10,000-step ramp the ceiling is at most 300 N * 60 / 10,000 = 1.8 N.
+    assert max(f for f, _ in seen) <= 1.8 + 1e-9
 
 
 def test_alive_bonus_is_added_after_the_clip_while_standing_only():

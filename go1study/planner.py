@@ -203,9 +203,9 @@ def tuned() -> PlannerConfig:
 
     Tried against the 150 N pushes, on the 9 of 20 push trials (notebooks 05 and 06) where this
     preset fails or is slow to get back to 0.5 m/s (3 of them fall): velocity weight 3 fell in 3,
-    balance weight 2 in 3 (2 before the push), 48 candidates in 3, a 0.4 s horizon with 5 knots in 1
-    (but it fell in 2 of 3 plain 20 s walks, at about 16 s), 0.4 s with velocity weight 3 in 6. None
-    was kept: each moves the failures around rather than removing them.
+    balance weight 2 in 3 (all in seed 2's walk, before its push), 48 candidates in 3, a 0.4 s
+    horizon with 5 knots in 1 (but it fell in 2 of 3 plain 20 s walks, at about 16 s), 0.4 s with
+    velocity weight 3 in 6. None was kept: each moves the failures around rather than removing them.
     """
     return PlannerConfig(n_samples=32, horizon_s=0.3, planning_timestep_s=0.01, n_knots=4,
                          interpolation="cubic", exploration=0.15, replan_period_s=0.01,

@@ -103,8 +103,9 @@ def tuned() -> PPOConfig:
     actions fail 6 of 20 and meet the push bar in 12 of 20, walking at 0.48-0.50 m/s with a trot
     (schedule agreement 0.74).
 
-    * an ``alive`` bonus of 1 and pushes of 100-200 N: the mean action survived all 20 pushes but
-      walked at 0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s;
+    * an ``alive`` bonus of 1 and pushes of 100-200 N: the mean action survived all 20 pushes and
+      trots (diagonal pairs agree 0.82 and 0.70 of the time, schedule agreement 0.79) but walked at
+      0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s; sampled actions fail 8 of 20;
     * that with velocity tracking weight 3: sampled actions fail 3 of 20 and meet the bar in 17 of
       20, but walk at 0.445-0.465 m/s (under the 0.45 bar in 2 of 5 seeds), the gait loses its trot
       (diagonal pairs agree 0.53 and 0.48 of the time, schedule agreement 0.59) and the mean action

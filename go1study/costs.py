@@ -298,7 +298,8 @@ def walking() -> Cost:
     costs walks. Without it: agreement 0.56-0.58, no fall. Weight 0.1: 0.61-0.62 in the two walks
     that lasted, one fell at 2.6 s. Weight 0.3: 0.69-0.70 where it walked, two of three fell (5.4 s,
     8.2 s). Weight 1.0: 0.70-0.77, one fell (5.7 s). With a 0.4 s horizon, weight 0.3: 0.60-0.64,
-    one fell (8.5 s).
+    one fell (8.5 s). With 48 candidates, weight 0.3: 0.67-0.69, one fell (15.1 s); weight 1.0 on
+    5 seeds: 0.75-0.80, three fell (14.5-19.2 s).
     """
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),

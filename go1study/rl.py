@@ -105,7 +105,10 @@ def tuned() -> PPOConfig:
 
     * an ``alive`` bonus of 1 and pushes of 100-200 N: the mean action survived all 20 pushes and
       trots (diagonal pairs agree 0.82 and 0.70 of the time, schedule agreement 0.79) but walked at
-      0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s; sampled actions fail 8 of 20;
+      0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s; sampled actions fail 8 of 20.
+      Trained again with seed 1, its mean action falls within 3.3-5.1 s in every walk; sampled
+      actions walk at 0.40-0.42 m/s and survive every push they reach (seed 3 falls at 0.45 s,
+      before its push). The outcome depends on the training seed as much as on the setting;
     * that with velocity tracking weight 3: sampled actions fail 3 of 20 and meet the bar in 17 of
       20, but walk at 0.445-0.465 m/s (under the 0.45 bar in 2 of 5 seeds), the gait loses its trot
       (diagonal pairs agree 0.53 and 0.48 of the time, schedule agreement 0.59) and the mean action

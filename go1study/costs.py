@@ -84,7 +84,7 @@ def _contact_schedule(b: RolloutBatch) -> np.ndarray:
     # left on the ground. Foot heights alone cannot say this: a centimetre is almost free.
     p = b.params
     load = np.stack([b.sensor(f"foot_force_{leg}")[..., 0] for leg in go1.LEGS], axis=-1)
-    stance = gait.trot_reference_heights(gait.phase_at(b.time, p.cadence_hz), 1.0) <= 0
+    stance = gait.in_stance(gait.phase_at(b.time, p.cadence_hz))
     return np.minimum(load / p.contact_force_n, 1.0) - stance
 
 

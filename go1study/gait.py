@@ -22,3 +22,8 @@ def trot_reference_heights(phase, swing_height_m: float) -> np.ndarray:
     """Reference foot clearance (m) of the four feet: shape ``phase.shape + (4,)``."""
     s = np.sin(2 * np.pi * (np.asarray(phase)[..., None] + TROT_OFFSETS))
     return swing_height_m * np.maximum(s, 0.0)
+
+
+def in_stance(phase) -> np.ndarray:
+    """Whether each foot (FL, FR, RL, RR) is in the schedule's stance half: shape ``phase.shape + (4,)``."""
+    return trot_reference_heights(phase, 1.0) <= 0

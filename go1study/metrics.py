@@ -255,8 +255,8 @@ def gait_pattern(frame: pd.DataFrame, *, after_s: float = 2.0, cadence_hz: float
         out[f"diagonal_{a}_{b}"] = float((c[:, LEGS.index(a)] == c[:, LEGS.index(b)]).mean())
     if cadence_hz is not None:
         check_positive("cadence_hz", cadence_hz)
-        swing = gait.trot_reference_heights(gait.phase_at(f["t"].to_numpy(), cadence_hz), 1.0) > 0
-        out["schedule_agreement"] = float((c != swing).mean())
+        stance = gait.in_stance(gait.phase_at(f["t"].to_numpy(), cadence_hz))
+        out["schedule_agreement"] = float((c == stance).mean())
     return out
 
 

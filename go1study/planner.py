@@ -249,9 +249,15 @@ class PredictiveSampler:
         self.W = interpolation_matrix(self.knot_offsets, self.step_offsets, config.interpolation)
         self.lo, self.hi = self.model.actuator_ctrlrange[:, 0].copy(), self.model.actuator_ctrlrange[:, 1].copy()
         # Noise std per knot and control: (K, nu); a zero first row keeps the immediate action.
-        self.sigma = np.tile(config.exploration * 0.5 * (self.hi - self.lo), (K, 1))
-        if not config.perturb_first_knot and K > 1:
-            self.sigma[0] = 0.0
+        # sigma_wide is the std of the second half of the noisy candidates (wide_exploration).
+        def noise_std(exploration: float) -> np.ndarray:
+            std = np.tile(exploration * 0.5 * (self.hi - self.lo), (K, 1))
+            if not config.perturb_first_knot and K > 1:
+                std[0] = 0.0
+            return std
+
+        self.sigma = noise_std(config.exploration)
+        self.sigma_wide = noise_std(config.wide_exploration) if config.wide_exploration > 0 else self.sigma
         nthread = config.threads
         self._pool = mj_rollout.Rollout(nthread=nthread if nthread > 1 else None)
         self._datas = [mujoco.MjData(self.model) for _ in range(max(1, nthread))]
@@ -317,12 +323,12 @@ class PredictiveSampler:
         nominal = knots[0].copy()
         fresh = self.N - 1 - kept
         if self.config.antithetic:
-            half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu)) * self.sigma
+            half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu))
             noise = np.concatenate([half, -half])[:fresh]
         else:
-            noise = self.rng.standard_normal((fresh, self.K, self.model.nu)) * self.sigma
-        if self.config.wide_exploration > 0 and self.config.exploration > 0:
-            noise[fresh // 2:] *= self.config.wide_exploration / self.config.exploration
+            noise = self.rng.standard_normal((fresh, self.K, self.model.nu))
+        noise[: fresh // 2] *= self.sigma
+        noise[fresh // 2:] *= self.sigma_wide
         np.clip(nominal + noise, self.lo, self.hi, out=knots[1 + kept:])
         costs = self._rollout(knots)
         best = int(np.argmin(costs))

@@ -110,11 +110,11 @@ pd.DataFrame(env_rows).set_index("preset").T
 # The reward of each control step is a weighted sum of the terms below, clipped at zero (staying
 # alive is always worth something), plus an optional `alive` bonus on top of the clip (0 in the
 # shipped policy; `rl.tuned()`'s docstring says what it did). A failure ends the episode with the
-# `termination` penalty. A weight of 0 disables a term. Positive terms reward tracking the command and the trot schedule
-# (the feet follow the same 2 Hz clock the planner's gait cost uses, and the policy sees the clock
-# in its observation); negative terms penalize vertical bouncing, tilting, crouching, heading
-# drift, torque, jerky actions and straying from the home pose. The values of the shipped policy,
-# of `rl.tuned()` and what each term measures:
+# `termination` penalty. A weight of 0 disables a term. Positive terms reward tracking the command
+# and the trot schedule (the feet follow the same 2 Hz clock the planner's gait cost uses, and the
+# policy sees the clock in its observation); negative terms penalize vertical bouncing, tilting,
+# crouching, heading drift, torque, jerky actions and straying from the home pose. The values of
+# the shipped policy, of `rl.tuned()` and what each term measures:
 
 # %%
 reward = configdoc.config_table(shipped_cfg.env.reward).rename(columns={"value": "shipped policy"})

@@ -1,8 +1,8 @@
 """Real-time factor of the MPC controller through the shared runner.
 
-Runs ``planner.tuned()`` and ``planner.paper()`` (optionally the cross-entropy refinement) on a
-short flat walk and prints simulated seconds per wall second, planning included, with the time
-per replan and the share of planning spent in rollouts. Run it with nothing else on the machine:
+Runs ``planner.tuned()``, ``planner.paper()`` and ``planner.refined()`` (one cross-entropy
+iteration per replan) on a short flat walk and prints simulated seconds per wall second, planning
+included, with the time per replan and the share of planning spent in rollouts. Run it with nothing else on the machine:
 the real-time factor is a wall-clock number.
 
     python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N]
@@ -26,8 +26,7 @@ def main() -> None:
     configs = {
         "tuned": planner.tuned(),
         "paper": planner.paper(),
-        "tuned, N=16 + 2 cross-entropy iterations": dataclasses.replace(planner.tuned(), n_samples=16,
-                                                                         refine_iterations=2),
+        "refined (tuned + 1 cross-entropy iteration)": planner.refined(),
     }
     for name, cfg in configs.items():
         cfg = dataclasses.replace(cfg, nthread=args.threads)

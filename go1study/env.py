@@ -55,6 +55,12 @@ class RewardConfig:
     """exp(-|v_xy - v_cmd|^2 / tracking_sigma): world-frame CoM velocity against the command."""
     tracking_sigma: float = 0.25
     """Width (m²/s²) of the velocity tracking kernel."""
+    tracking_fine: float = 0.0
+    """exp(-|v_xy - v_cmd|^2 / tracking_fine_sigma): a second, narrow velocity kernel. The wide one
+    gets a standing robot moving but pays almost nothing for the last few cm/s (0.44 m/s against
+    0.5 costs 1.4 % of it); this one pays for them (0 disables)."""
+    tracking_fine_sigma: float = 0.02
+    """Width (m²/s²) of the narrow velocity kernel (0.02 m²/s² ≈ (0.14 m/s)²)."""
     tracking_yaw_rate: float = 0.5
     """exp(-(w_z - w_cmd)^2 / 0.25)."""
     heading: float = -1.0
@@ -98,6 +104,7 @@ class RewardConfig:
         for f in dataclasses.fields(self):
             check_real(f"RewardConfig.{f.name}", getattr(self, f.name))
         check_positive("RewardConfig.tracking_sigma", self.tracking_sigma)
+        check_positive("RewardConfig.tracking_fine_sigma", self.tracking_fine_sigma)
         check_positive("RewardConfig.gait_sigma", self.gait_sigma)
         check_positive("RewardConfig.gait_cadence_hz", self.gait_cadence_hz)
         check_real("RewardConfig.swing_height_m", self.swing_height_m, min_value=0.0, max_value=0.2)
@@ -391,6 +398,7 @@ class Go1WalkEnv(gym.Env):
         gait_score = 1.0 if in_grace else float(np.exp(-(gait_err * gait_err) / w.gait_sigma).mean())
         return {
             "tracking_lin_vel": w.tracking_lin_vel * math.exp(-err / w.tracking_sigma),
+            "tracking_fine": w.tracking_fine * math.exp(-err / w.tracking_fine_sigma),
             "tracking_yaw_rate": w.tracking_yaw_rate * math.exp(-((wz - self._command[2]) ** 2) / 0.25),
             "heading": w.heading * yaw * yaw,
             "lin_vel_z": w.lin_vel_z * vz * vz,

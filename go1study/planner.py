@@ -212,7 +212,34 @@ def tuned() -> PlannerConfig:
                          planning_cone="pyramidal", cost=costlib.walking())
 
 
-PRESETS = {"paper": paper, "tuned": tuned}
+def refined() -> PlannerConfig:
+    """:func:`tuned` plus one cross-entropy iteration per replan: 64 rollouts a replan, not 32.
+
+    The derivative-free refinement the study keeps beside plain predictive sampling (the paper's
+    method and the default of the comparison). After the 32 sampled candidates are scored, 31 new
+    ones are drawn around the mean of the best 4 with half the spread, and the better winner is
+    kept. Measured through the runner on the 150 N x 0.2 s pushes of notebooks 05-06 (5 seeds x 4
+    directions, 10 s trials): 1 of 20 fell (+y, seed 4, at 7.7 s) and 19 of 20 met the push bar,
+    where :func:`tuned` fails 3 and meets 11. In 5 walks of 20 s it did not fall (vx
+    0.484-0.501 m/s, vy variance 0.0023-0.0035 m²/s²) and its feet kept closer to the trot schedule
+    (``metrics.gait_pattern`` schedule agreement 0.64-0.70; :func:`tuned`: 0.56-0.58).
+
+    The gain is not just the doubled compute. On the 9 push trials :func:`tuned` misses (3 falls),
+    64 plain candidates fell in 6 (three of them are seed 2's walk, which falls at 2.5 s, before
+    its push), where this preset fell in 1. 16 candidates + 1 iteration (32 rollouts,
+    :func:`tuned`'s compute) fell in 3, all of them seed 1's walk at 3.5 s. This preset replanning
+    every 0.02 s instead of 0.01 s (back to :func:`tuned`'s compute per simulated second) fell in 4
+    of the 9 and in 3 of 3 plain 20 s walks: replanning often matters more than sampling more.
+
+    The price is speed: ``benchmarks/bench_mpc_rtf.py`` measured a real-time factor of 0.34 over
+    4 s and 0.35 over 20 s on 2 cores (28-29 ms per replan), against 0.70 and 0.73 for
+    :func:`tuned` in the same runs. That is under the study's 0.5 bar, so the comparison keeps
+    plain predictive sampling.
+    """
+    return dataclasses.replace(tuned(), refine_iterations=1)
+
+
+PRESETS = {"paper": paper, "tuned": tuned, "refined": refined}
 
 
 # --------------------------------------------------------------------------------------

@@ -116,7 +116,27 @@ def tuned() -> PPOConfig:
     * that with ``log_std_init`` -1.5: sampled actions fail 9 of 20; the mean action stalls
       (0.04-0.20 m/s) in 3 of 5 walks;
     * a tracking kernel of width 0.1 instead of 0.25 (weight 2): the mean action stands still;
-    * a push curriculum ramping to 300 N (``PushConfig.ramp_steps``): 9 of 20 failed.
+    * a push curriculum ramping to 300 N (``PushConfig.ramp_steps``): 9 of 20 failed;
+    * the alive bonus and 100-200 N pushes with a second, narrow velocity kernel
+      (``RewardConfig.tracking_fine``, width 0.02 m²/s²) to win back the speed, sampled actions:
+
+      ============================  =====  ===========  ==========  =============  =============
+      narrow kernel, training seed  walks  walk vx      push fails  push bar met   diagonal pairs
+      ============================  =====  ===========  ==========  =============  =============
+      weight 1, seed 0              5/5    0.464-0.492  3 of 20     16 of 20       0.48 / 0.51
+      weight 1, seed 1              4/5    0.456-0.487  5 of 20     10 of 20       0.50 / 0.53
+      weight 1, seed 2              4/5    0.455-0.479  5 of 20     15 of 20       0.44 / 0.53
+      weight 1, gait 1.5, seed 0    5/5    0.475-0.507  3 of 20     14 of 20       0.39 / 0.49
+      weight 0.5, seed 0            5/5    0.451-0.471  1 of 20     13 of 20       0.59 / 0.41
+      weight 0.5, seed 1            5/5    0.424-0.468  4 of 20     12 of 20       0.46 / 0.39
+      weight 0.5, seed 2            4/5    0.459-0.497  8 of 20     8 of 20        0.62 / 0.46
+      this preset                   5/5    0.480-0.502  6 of 20     12 of 20       0.61 / 0.65
+      ============================  =====  ===========  ==========  =============  =============
+
+      (walks: seeds without a fall, of 5; diagonal pairs: how often FL-RR and FR-RL are both down
+      or both up, a trot's signature, mean of the 5 walks.) The narrow kernel does bring the walk
+      back to 0.5 m/s and fewer pushes fail, but every run lost the trot the gait term asks for,
+      doubling the gait weight included, so none replaced this preset.
     """
     return PPOConfig(
         total_timesteps=3_000_000,

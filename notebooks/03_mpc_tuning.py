@@ -48,6 +48,8 @@ WALK_S = fastmode.pick(8.0, 0.5)
 #: The push: force (N) along +x for 0.2 s; in full mode at the seed's push time (4–6 s).
 PUSH_FORCE_N = 150.0
 PUSH_SEED = 0
+#: Refinement demo: the seed and direction of a push that plain predictive sampling does not survive.
+REFINE_SEED, REFINE_DIRECTION = 3, "-x"
 #: Video frame rate and size in pixels (width, height).
 VIDEO_FPS = fastmode.pick(30, 5)
 VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
@@ -304,6 +306,58 @@ frames = render.render_trajectory(go1.make_model(scene), window, fps=VIDEO_FPS, 
 media.show_video(frames, fps=VIDEO_FPS)
 
 # %% [markdown]
+# ## A derivative-free refinement: one cross-entropy iteration
+#
+# The 150 N pushes of notebooks 05 and 06 knock plain predictive sampling over in 3 of 20 trials.
+# Sampling more does not fix that (64 candidates fell more often than 32), but spending the same
+# extra rollouts *around the best candidates* does: `planner.refined()` is `tuned()` plus one
+# cross-entropy iteration per replan, which draws 31 new candidates around the mean of the best 4
+# with half the spread and keeps the better winner. It doubles the rollouts per replan, so it runs
+# at about half the real-time factor. Predictive sampling stays the paper's method and the
+# comparison's default; `planner.refined()`'s docstring has its numbers over all 20 pushes. Here
+# both run the same push, one that `tuned()` does not survive (in fast mode: tiny planners, a
+# short push).
+
+# %%
+if FAST:
+    small = dataclasses.replace(BASE, n_samples=8, horizon_s=0.1)
+    refine_pair = {"tuned": small, "refined": dataclasses.replace(small, refine_iterations=1)}
+    refine_scenario = experiments.push_scenario(REFINE_SEED, REFINE_DIRECTION, force_n=PUSH_FORCE_N, duration_s=0.6,
+                                                earliest_s=0.2, spread_s=0.0, after_push_s=0.2)
+else:
+    refine_pair = {"tuned": planner.tuned(), "refined": planner.refined()}
+    refine_scenario = experiments.push_scenario(REFINE_SEED, REFINE_DIRECTION, force_n=PUSH_FORCE_N)
+refine_runs = {name: experiments.run_cached(experiments.mpc(cfg, label=f"planner.{name}()"), refine_scenario)
+               for name, cfg in refine_pair.items()}
+push_spec = refine_scenario.pushes[0]
+rows = []
+fig, ax = plt.subplots(figsize=(8, 3.5))
+ax.axvspan(push_spec.start_s, push_spec.end_s, color="tab:red", alpha=0.2,
+           label=f"push {PUSH_FORCE_N:.0f} N along {REFINE_DIRECTION}")
+for name, traj in refine_runs.items():
+    summary = experiments.push_summary(traj)
+    rows.append({"planner": f"planner.{name}()", "failed": traj.failed, "failure_time_s": traj.failure_time_s,
+                 "meets_push_bar": summary["meets_push_bar"],
+                 "vx_back_to_command_s": summary["vx_back_to_command_s"],
+                 "ms_per_replan": traj.meta["controller"]["plan_ms_mean"],
+                 "realtime_factor": traj.meta["realtime_factor"]})
+    ax.plot(traj.frame["t"], traj.frame["vx"], label=f"planner.{name}(){' (fell)' if traj.failed else ''}")
+ax.axhline(0.5, color="k", ls="--", lw=0.8, label="command 0.5 m/s")
+ax.set(xlabel="time (s)", ylabel="forward CoM velocity vx (m/s)",
+       title=f"Seed {REFINE_SEED}, {PUSH_FORCE_N:.0f} N along {REFINE_DIRECTION}: "
+             "plain sampling against one refinement")
+ax.legend(fontsize=8)
+plt.show()
+pd.DataFrame(rows)
+
+# %%
+refined_frame = refine_runs["refined"].frame
+window = refined_frame[(refined_frame["t"] >= push_spec.start_s - fastmode.pick(1.0, 0.1))
+                       & (refined_frame["t"] <= push_spec.end_s + fastmode.pick(2.0, 0.2))]
+frames = render.render_trajectory(go1.make_model(scene), window, fps=VIDEO_FPS, width=WIDTH, height=HEIGHT)
+media.show_video(frames, fps=VIDEO_FPS)
+
+# %% [markdown]
 # ## Try it
 #
 # 1. Set `GRID = {"n_samples": [32], "horizon_s": [0.3], "replan_period_s": [0.01, 0.02, 0.04]}`
@@ -311,5 +365,5 @@ media.show_video(frames, fps=VIDEO_FPS)
 #    often, the falls or the real-time factor — or both?
 # 2. Sweep the cost instead: `BASE = dataclasses.replace(planner.tuned(), cost=costs.walking().with_weight("gait", 0.0))`.
 #    Without the trot schedule, does the planner still lift its feet? Watch the video.
-# 3. Run the chosen planner with `refine_iterations=2` (a few cross-entropy iterations per replan).
-#    It triples the rollouts per replan: is the tracking error worth the compute?
+# 3. Try `refine_iterations=2` in the refinement cells (two cross-entropy iterations per replan).
+#    It triples the rollouts per replan: is what it buys under the push worth the compute?

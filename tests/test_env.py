@@ -292,3 +292,37 @@ def test_alive_bonus_is_added_after_the_clip_while_standing_only():
         assert reward == pytest.approx(0.5)
     finally:
         env.close()
+
+
+def test_narrow_tracking_kernel_pays_for_the_last_few_centimetres_per_second():
+    # Hold the robot's CoM velocity at 0.44 m/s against the 0.5 m/s command: the wide kernel
+    # barely notices (1.4 % of its weight), the narrow one loses a sixth of its weight.
+    env = make(reward=go1env.RewardConfig(tracking_fine=1.0, tracking_fine_sigma=0.02))
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        w = u.config.reward
+        u.data.qvel[:] = 0.0
+        u.data.qvel[0] = 0.44
+        mujoco.mj_forward(u.model, u.data)
+        terms = u.reward_terms(np.zeros(12))
+        vx, vy, _ = u.data.sensordata[u._s_com_vel]
+        err = (vx - 0.5) ** 2 + vy ** 2
+        assert terms["tracking_fine"] == pytest.approx(math.exp(-err / 0.02))
+        assert terms["tracking_lin_vel"] == pytest.approx(w.tracking_lin_vel * math.exp(-err / w.tracking_sigma))
+        assert terms["tracking_lin_vel"] > 0.98 * w.tracking_lin_vel
+        assert terms["tracking_fine"] < 0.9
+    finally:
+        env.close()
+    # Off by default: the term is there but weighs nothing.
+    env = make()
+    try:
+        env.reset(seed=0)
+        assert env.unwrapped.reward_terms(np.zeros(12))["tracking_fine"] == 0.0
+    finally:
+        env.close()
+
+
+def test_narrow_tracking_kernel_width_must_be_positive():
+    with pytest.raises(ValueError, match="tracking_fine_sigma"):
+        go1env.RewardConfig(tracking_fine_sigma=0.0)

@@ -194,6 +194,26 @@ def test_cross_entropy_refinement_keeps_the_best(home_state):
         ps.close()
 
 
+def test_refinement_never_ends_worse_than_plain_sampling_from_the_same_draw(home_state):
+    # Same seed, same state: the first round of both planners draws the same candidates, so the
+    # refined planner starts from plain sampling's winner and can only keep or beat it.
+    _, data = home_state
+    plain, refined = sampler(dataclasses.replace(TINY, n_samples=6)), \
+        sampler(dataclasses.replace(TINY, n_samples=6, refine_iterations=2, n_elite=2))
+    try:
+        c_plain, c_refined = plain.plan(data), refined.plan(data)
+        assert np.isfinite(c_plain) and c_refined <= c_plain + 1e-12
+    finally:
+        plain.close()
+        refined.close()
+
+
+def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration():
+    tuned, refined = plannerlib.tuned(), plannerlib.refined()
+    assert refined.refine_iterations == 1
+    assert dataclasses.replace(refined, refine_iterations=0) == tuned
+
+
 def test_antithetic_noise_comes_in_mirrored_pairs(home_state):
     _, data = home_state
     ps = sampler(dataclasses.replace(TINY, n_samples=5, antithetic=True, exploration=0.01))

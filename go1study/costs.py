@@ -300,6 +300,12 @@ def walking() -> Cost:
     8.2 s). Weight 1.0: 0.70-0.77, one fell (5.7 s). With a 0.4 s horizon, weight 0.3: 0.60-0.64,
     one fell (8.5 s). With 48 candidates, weight 0.3: 0.67-0.69, one fell (15.1 s); weight 1.0 on
     5 seeds: 0.75-0.80, three fell (14.5-19.2 s).
+
+    With ``planner.refined()`` (one cross-entropy iteration per replan) the term holds the walk and
+    gives a trot (5 seeds x 20 s). Weight 1.0: agreement 0.875-0.904, diagonal pairs together
+    0.79-0.86 of the time, one fell (19.05 s). Weight 0.5: agreement 0.85-0.88, diagonal pairs
+    0.74-0.81, vx 0.503-0.516 m/s, no fall; under the 150 N pushes of notebooks 05-06, 2 of 20 fell
+    and 16 of 20 met the push bar (``refined()`` alone: 1 and 19, agreement 0.64-0.70).
     """
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),

@@ -2,8 +2,8 @@
 
 Runs ``planner.tuned()``, ``planner.paper()`` and ``planner.refined()`` (one cross-entropy
 iteration per replan) on a short flat walk and prints simulated seconds per wall second, planning
-included, with the time per replan and the share of planning spent in rollouts. Run it with nothing else on the machine:
-the real-time factor is a wall-clock number.
+included, with the time per replan and the share of planning spent in rollouts. Run it with
+nothing else on the machine: the real-time factor is a wall-clock number.
 
     python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N]
 """

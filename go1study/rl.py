@@ -134,9 +134,9 @@ def tuned() -> PPOConfig:
       ============================  =====  ===========  ==========  =============  =============
 
       (walks: seeds without a fall, of 5; diagonal pairs: how often FL-RR and FR-RL are both down
-      or both up, a trot's signature, mean of the 5 walks.) The narrow kernel does bring the walk
-      back to 0.5 m/s and fewer pushes fail, but every run lost the trot the gait term asks for,
-      doubling the gait weight included, so none replaced this preset.
+      or both up, a trot's signature, mean of the 5 walks.) The narrow kernel brings the walk back
+      towards 0.5 m/s in most runs and fewer pushes fail in 6 of 7, but every run lost the trot the
+      gait term asks for, doubling the gait weight included, so none replaced this preset.
     """
     return PPOConfig(
         total_timesteps=3_000_000,

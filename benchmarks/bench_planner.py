@@ -4,7 +4,7 @@ A :class:`go1study.planner.PredictiveSampler` (``planner.tuned()`` by default)
 replans ``--replans`` times along a closed-loop walk: the real simulation
 advances one replan period with the planner's action between replans, so the
 planner sees the contact-rich states it sees in a trial. Planning throughput is
-``n_samples × horizon_steps × replans / (wall time inside plan())``.
+``rollouts × horizon_steps / (wall time inside plan())``.
 
 The baseline replays, after every replan, the same candidates' initial state
 and controls with a plain single-thread loop of ``mj_setState`` and
@@ -84,7 +84,7 @@ def main() -> None:
     for _ in range(3):  # warm-up: thread pool start, first-call costs
         sampler.plan(data)
         advance()
-    sampler.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0}
+    sampler.reset_stats()
     raw_steps, raw_wall = 0, 0.0
     for _ in range(args.replans):
         sampler.plan(data)
@@ -95,7 +95,7 @@ def main() -> None:
 
     s = sampler.stats
     threads = cfg.threads
-    plan_sps = sampler.N * sampler.H * s["replans"] * (1 + cfg.refine_iterations) / s["plan_wall_s"]
+    plan_sps = s["rollouts"] * sampler.H / s["plan_wall_s"]
     raw_sps = raw_steps / raw_wall
     print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, python {platform.python_version()}; "
           f"preset {args.preset}: {cfg.n_samples} samples x {sampler.H} steps of {cfg.planning_timestep_s:g} s, "
@@ -104,7 +104,7 @@ def main() -> None:
     print(f"{s['replans']} replans along a closed-loop walk of {data.time:.2f} s; "
           f"{1e3 * s['plan_wall_s'] / s['replans']:.1f} ms per replan")
     print(f"rollout fraction of planning time: {s['rollout_wall_s'] / s['plan_wall_s']:.2f}")
-    print(f"planning simulated steps/s (n_samples x horizon_steps x replans / plan wall): {plan_sps:,.0f}")
+    print(f"planning simulated steps/s (rollouts x horizon_steps / plan wall): {plan_sps:,.0f}")
     print(f"raw single-thread mj_step steps/s on the planning model: {raw_sps:,.0f}  "
           f"(x {threads} threads = {raw_sps * threads:,.0f})")
     print(f"ratio planning/(raw x threads): {plan_sps / (raw_sps * threads):.2f}")

@@ -49,12 +49,29 @@ class RolloutBatch:
     kv: float
     torque_limits: np.ndarray
 
+    _legs: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
     def sensor(self, name: str) -> np.ndarray:
         return self.sensordata[..., self.layout.sensor(name)]
 
+    def legs(self, prefix: str) -> np.ndarray:
+        """(N, H, 4, dim): sensor ``<prefix>_<leg>`` of the four legs in order FL, FR, RL, RR.
+
+        Computed once per batch; a view into ``sensordata`` when the four sensors are adjacent."""
+        if prefix not in self._legs:
+            slices = [self.layout.sensor(f"{prefix}_{leg}") for leg in go1.LEGS]
+            dim = slices[0].stop - slices[0].start
+            start = slices[0].start
+            if all(sl.start == start + i * dim and sl.stop == sl.start + dim for i, sl in enumerate(slices)):
+                block = self.sensordata[..., start:start + 4 * dim]
+                self._legs[prefix] = block.reshape(block.shape[:-1] + (4, dim))
+            else:
+                self._legs[prefix] = np.stack([self.sensordata[..., sl] for sl in slices], axis=-2)
+        return self._legs[prefix]
+
     def feet_pos(self) -> np.ndarray:
         """(N, H, 4, 3) foot centre positions."""
-        return np.stack([self.sensor(f"foot_pos_{leg}") for leg in go1.LEGS], axis=-2)
+        return self.legs("foot_pos")
 
 
 # --------------------------------------------------------------------------------------
@@ -83,7 +100,7 @@ def _contact_schedule(b: RolloutBatch) -> np.ndarray:
     # stance flag: a stance foot that hovers or carries nothing costs as much as a swing foot
     # left on the ground. Foot heights alone cannot say this: a centimetre is almost free.
     p = b.params
-    load = np.stack([b.sensor(f"foot_force_{leg}")[..., 0] for leg in go1.LEGS], axis=-1)
+    load = b.legs("foot_force")[..., 0]
     stance = gait.in_stance(gait.phase_at(b.time, p.cadence_hz))
     return np.minimum(load / p.contact_force_n, 1.0) - stance
 
@@ -117,7 +134,7 @@ def _velocity_paper(b: RolloutBatch) -> np.ndarray:
     # The authors' residual: forward CoM velocity in the torso frame minus the goal,
     # and the mean forward foot velocity (world) minus the goal.
     local = b.sensor("trunk_vel_local")[..., 0]
-    feet_vx = np.mean([b.sensor(f"foot_vel_{leg}")[..., 0] for leg in go1.LEGS], axis=0)
+    feet_vx = b.legs("foot_vel")[..., 0].mean(axis=-1)
     g = b.params.goal_vx_mps
     return np.stack([local - g, feet_vx - g], axis=-1)
 
@@ -134,14 +151,14 @@ def _lateral(b: RolloutBatch) -> np.ndarray:
 def _knee_clearance(b: RolloutBatch) -> np.ndarray:
     # Zero while every knee is at least knee_clearance_m above the lowest foot, growing as it
     # drops below: knee and shank strikes are the usual way a sampled plan falls.
-    knees = np.stack([b.sensor(f"knee_pos_{leg}")[..., 2] for leg in go1.LEGS], axis=-1)
+    knees = b.legs("knee_pos")[..., 2]
     ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
     return np.maximum(b.params.knee_clearance_m - (knees - ground), 0.0)
 
 
 def _shin_clearance(b: RolloutBatch) -> np.ndarray:
     # The same for a point on each lower shank: a shank on the ground is a failure too.
-    shins = np.stack([b.sensor(f"shin_pos_{leg}")[..., 2] for leg in go1.LEGS], axis=-1)
+    shins = b.legs("shin_pos")[..., 2]
     ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
     return np.maximum(b.params.shin_clearance_m - (shins - ground), 0.0)
 

@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 from go1study import model as go1
-from go1study.gait import trot_reference_heights
+from go1study.gait import in_stance, trot_reference_heights
 from go1study._validate import check_int, check_positive, check_real
 
 #: Observation blocks in order, with their sizes.
@@ -90,6 +90,14 @@ class RewardConfig:
     """Trot frequency of the schedule and of the observation's clock (Hz)."""
     swing_height_m: float = 0.06
     """Peak foot clearance of the schedule (m)."""
+    contact_schedule: float = 0.0
+    """mean over feet of how well each foot's load follows the trot schedule: min(load /
+    contact_force_n, 1) in the stance half, one minus it in the swing half (the MPC's
+    ``contact_schedule`` residual as a reward; 0 disables). Foot heights alone pay almost in full
+    for a foot that shuffles a centimetre off the ground; the touch sensors tell stance from swing."""
+    contact_force_n: float = 40.0
+    """Foot load (N) that counts as full stance in ``contact_schedule`` (about a third of the
+    robot's weight on one foot)."""
     gait_push_grace_s: float = 0.0
     """For this long after a training push starts, the gait term pays in full, so recovery steps
     off the trot schedule are not penalized (s; 0 disables). Tried at 1 s: no fewer falls under
@@ -107,6 +115,7 @@ class RewardConfig:
         check_positive("RewardConfig.tracking_fine_sigma", self.tracking_fine_sigma)
         check_positive("RewardConfig.gait_sigma", self.gait_sigma)
         check_positive("RewardConfig.gait_cadence_hz", self.gait_cadence_hz)
+        check_positive("RewardConfig.contact_force_n", self.contact_force_n)
         check_real("RewardConfig.swing_height_m", self.swing_height_m, min_value=0.0, max_value=0.2)
         check_real("RewardConfig.gait_push_grace_s", self.gait_push_grace_s, min_value=0.0)
 
@@ -264,6 +273,7 @@ class Go1WalkEnv(gym.Env):
         self._s_gyro = lay.sensor("imu_gyro")
         self._s_feet = [lay.sensor(f"foot_pos_{leg}") for leg in go1.LEGS]
         self._feet_z_idx = np.array([sl.start + 2 for sl in self._s_feet])
+        self._foot_force_idx = np.array([lay.sensor(f"foot_force_{leg}").start for leg in go1.LEGS])
         self._uneven = config.scene.name == "uneven"
         self._nstep = config.n_substeps
         self._action_scale = config.action_scale_rad
@@ -396,6 +406,8 @@ class Go1WalkEnv(gym.Env):
         tau = d.actuator_force
         in_grace = d.time - self._push_start_t < w.gait_push_grace_s
         gait_score = 1.0 if in_grace else float(np.exp(-(gait_err * gait_err) / w.gait_sigma).mean())
+        load = np.minimum(sd[self._foot_force_idx] / w.contact_force_n, 1.0)
+        contact_score = float(np.where(in_stance(self.phase), load, 1.0 - load).mean())
         return {
             "tracking_lin_vel": w.tracking_lin_vel * math.exp(-err / w.tracking_sigma),
             "tracking_fine": w.tracking_fine * math.exp(-err / w.tracking_fine_sigma),
@@ -409,6 +421,7 @@ class Go1WalkEnv(gym.Env):
             "action_rate": w.action_rate * float(da @ da),
             "pose": w.pose * float(dq @ dq),
             "gait": w.gait * gait_score,
+            "contact_schedule": w.contact_schedule * contact_score,
         }
 
     def render(self):

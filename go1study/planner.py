@@ -145,6 +145,16 @@ class PlannerConfig:
     2 of the 3 walks; beside exploration 0.1, in 4 of the 9 (walks fine). Off in ``tuned()``."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
+    refine_samples: int | None = None
+    """Refinement: candidates per cross-entropy iteration, the previous winner included (None:
+    ``n_samples``)."""
+    planning_warmstart: bool = True
+    """Start the planning model's constraint solver from the last step's accelerations (MuJoCo's
+    default). False starts it from the unconstrained ones instead, the same solution to the
+    solver's tolerance; see ``benchmarks/bench_planner.py`` for which is faster here."""
+    planning_frictionloss: bool = True
+    """Keep the joints' dry friction (0.2 N·m per joint in the shipped MJCF) in the planning model.
+    False drops it there only: 12 fewer constraint rows per step, a slightly different model."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
     """The planning cost."""
 
@@ -167,6 +177,11 @@ class PlannerConfig:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
+        if self.refine_samples is not None:
+            check_int("PlannerConfig.refine_samples", self.refine_samples, min_value=2, max_value=self.n_samples)
+        for flag in ("planning_warmstart", "planning_frictionloss"):
+            if not isinstance(getattr(self, flag), bool):
+                raise TypeError(f"PlannerConfig.{flag} must be a bool, got {getattr(self, flag)!r}")
         check_int("PlannerConfig.keep_elites", self.keep_elites, min_value=0, max_value=self.n_samples - 1)
         if not isinstance(self.antithetic, bool):
             raise TypeError(f"PlannerConfig.antithetic must be a bool, got {self.antithetic!r}")
@@ -267,6 +282,10 @@ class PredictiveSampler:
                                              solver_iterations=config.solver_iterations,
                                              friction_cone=config.planning_cone)
         self.model = go1.make_model(scene, self.model_cfg)
+        if not config.planning_warmstart:
+            self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
+        if not config.planning_frictionloss:
+            self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
         self.layout = go1.Layout(self.model)
         self.nstate = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         H, K, N, nu = config.horizon_steps, config.n_knots, config.n_samples, self.model.nu
@@ -297,7 +316,11 @@ class PredictiveSampler:
         self.cost = config.cost
         self.rng = np.random.default_rng(seed)
         self.reset(seed=seed)
-        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0}
+        self.reset_stats()
+
+    def reset_stats(self) -> None:
+        """Zero the counters: replans, wall time in plan() and in rollouts, candidates rolled out."""
+        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0, "rollouts": 0}
 
     def reset(self, *, seed: int | None = None, t0: float = 0.0) -> None:
         """Forget the plan (back to holding the home pose) and optionally reseed."""
@@ -321,16 +344,19 @@ class PredictiveSampler:
                            self.config.interpolation)[0]
 
     def _rollout(self, knots: np.ndarray) -> np.ndarray:
-        np.einsum("hk,nku->nhu", self.W, knots, out=self.ctrl)
+        """Roll out the first ``len(knots)`` candidates; their total costs."""
+        n = len(knots)
+        ctrl, state, sens = self.ctrl[:n], self.state_out[:n], self.sens_out[:n]
+        np.einsum("hk,nku->nhu", self.W, knots, out=ctrl)
         t0 = _time.perf_counter()
         # skip_checks: shapes and dtypes are fixed at construction (no singleton expansion).
-        self._pool.rollout(self._models, self._datas, self.init_state, self.ctrl, state=self.state_out,
-                           sensordata=self.sens_out, nstep=self.H, skip_checks=True)
+        self._pool.rollout(self._models[:n], self._datas, self.init_state[:n], ctrl, state=state,
+                           sensordata=sens, nstep=self.H, skip_checks=True)
         self.stats["rollout_wall_s"] += _time.perf_counter() - t0
-        s = self.state_out
+        self.stats["rollouts"] += n
         batch = costlib.RolloutBatch(
-            time=s[..., 0], qpos=s[..., 1:1 + self.model.nq], qvel=s[..., 1 + self.model.nq:],
-            ctrl=self.ctrl, sensordata=self.sens_out, layout=self.layout, params=self.cost.params,
+            time=state[..., 0], qpos=state[..., 1:1 + self.model.nq], qvel=state[..., 1 + self.model.nq:],
+            ctrl=ctrl, sensordata=sens, layout=self.layout, params=self.cost.params,
             kp=self.model_cfg.kp, kv=self.model_cfg.kv, torque_limits=self.model_cfg.torque_limits())
         costs = self.cost.evaluate(batch)
         return np.where(np.isfinite(costs), costs, np.inf)
@@ -363,15 +389,16 @@ class PredictiveSampler:
         if self.config.keep_elites:
             order = [i for i in np.argsort(costs) if i != best and np.isfinite(costs[i])]
             self.runners_up = knots[order[: self.config.keep_elites]].copy()
+        R = self.config.refine_samples or self.N
         for it in range(self.config.refine_iterations):
             # Cross-entropy refinement: refit the mean to the elites, shrink the spread.
             elite = np.argsort(costs)[: self.config.n_elite]
             mean = knots[elite].mean(axis=0)
             spread = self.sigma * 0.5 ** (it + 1)
             knots[0] = best_knots
-            noise = self.rng.standard_normal((self.N - 1, self.K, self.model.nu)) * spread
-            np.clip(mean + noise, self.lo, self.hi, out=knots[1:])
-            costs = self._rollout(knots)
+            noise = self.rng.standard_normal((R - 1, self.K, self.model.nu)) * spread
+            np.clip(mean + noise, self.lo, self.hi, out=knots[1:R])
+            costs = self._rollout(knots[:R])
             i = int(np.argmin(costs))
             if costs[i] < best_cost:
                 best_knots, best_cost = knots[i].copy(), costs[i]
@@ -390,9 +417,10 @@ class PredictiveSampler:
 
     def rollout_candidates(self) -> dict[str, np.ndarray]:
         """The last replan's candidates (for figures): times, controls, costs, best index."""
-        return {"time": self.state_out[..., 0].copy(), "ctrl": self.ctrl.copy(),
+        n = self.N if self.last_costs is None else len(self.last_costs)  # the last round's size
+        return {"time": self.state_out[:n, :, 0].copy(), "ctrl": self.ctrl[:n].copy(),
                 "costs": None if self.last_costs is None else self.last_costs.copy(),
-                "knot_times": self.plan_t0 + self.knot_offsets, "knots": self.knots.copy()}
+                "knot_times": self.plan_t0 + self.knot_offsets, "knots": self.knots[:n].copy()}
 
 
 class MPCController:
@@ -422,7 +450,7 @@ class MPCController:
                                              seed=scenario.seed)
             self._planner_key = key
         self.planner.reset(seed=scenario.seed, t0=float(data.time))
-        self.planner.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0}
+        self.planner.reset_stats()
         self.planner.set_goal(scenario.command_vx_mps)
         self._next_plan_t = float(data.time)
 

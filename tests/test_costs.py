@@ -259,3 +259,29 @@ def test_bad_costs_are_rejected():
         costs.walking().with_weight("speed", 1.0)
     with pytest.raises(dataclasses.FrozenInstanceError):
         costs.walking().name = "x"
+
+
+def test_legs_gathers_the_four_legs_in_order_as_the_sensors_say(layout):
+    b = make_batch(layout, foot_pos_FL=(1, 2, 3), foot_pos_FR=(4, 5, 6), foot_pos_RL=(7, 8, 9),
+                   foot_pos_RR=(10, 11, 12), knee_pos_RR=(0, 0, 0.7))
+    feet = b.legs("foot_pos")
+    assert feet.shape == (N, H, 4, 3)
+    np.testing.assert_array_equal(feet[0, 0], [[1, 2, 3], [4, 5, 6], [7, 8, 9], [10, 11, 12]])
+    np.testing.assert_array_equal(b.feet_pos(), feet)
+    assert b.legs("knee_pos")[1, 2, 3, 2] == 0.7
+    assert b.legs("foot_force").shape == (N, H, 4, 1)
+
+
+def test_legs_stacks_sensors_that_are_not_adjacent(layout):
+    # A layout whose leg sensors are out of order must be gathered leg by leg, not reshaped.
+    class Shuffled:
+        model = layout.model
+
+        def sensor(self, name):
+            order = {"FL": "RR", "FR": "RL", "RL": "FR", "RR": "FL"}
+            prefix, leg = name.rsplit("_", 1)
+            return layout.sensor(f"{prefix}_{order[leg]}") if leg in order else layout.sensor(name)
+
+    b = make_batch(layout, foot_pos_FL=(1, 0, 0), foot_pos_RR=(4, 0, 0))
+    b = dataclasses.replace(b, layout=Shuffled())
+    np.testing.assert_array_equal(b.legs("foot_pos")[0, 0, :, 0], [4, 0, 0, 1])

@@ -326,3 +326,38 @@ def test_narrow_tracking_kernel_pays_for_the_last_few_centimetres_per_second():
 def test_narrow_tracking_kernel_width_must_be_positive():
     with pytest.raises(ValueError, match="tracking_fine_sigma"):
         go1env.RewardConfig(tracking_fine_sigma=0.0)
+
+
+def test_contact_schedule_term_scores_each_foot_load_against_the_trot():
+    # Standing on four loaded feet at phase 0.25: FR and RL are due in stance and score their
+    # capped load; FL and RR are due in swing and score one minus it. Hand-computed from the
+    # touch sensors, then checked against the schedule's extremes.
+    env = make(reward=go1env.RewardConfig(contact_schedule=2.0, contact_force_n=40.0))
+    try:
+        env.reset(seed=0)
+        for _ in range(25):
+            env.step(np.zeros(12, dtype=np.float32))
+        u = env.unwrapped
+        u.data.time = 0.25 / u.config.reward.gait_cadence_hz
+        mujoco.mj_forward(u.model, u.data)
+        load = np.array([u.data.sensordata[u.layout.sensor(f"foot_force_{leg}")][0] for leg in go1.LEGS])
+        assert (load > 5.0).all()  # every foot carries weight
+        frac = np.minimum(load / 40.0, 1.0)
+        fl, fr, rl, rr = frac
+        expected = 2.0 * ((1 - fl) + fr + rl + (1 - rr)) / 4
+        got = u.reward_terms(np.zeros(12))["contact_schedule"]
+        assert got == pytest.approx(expected, rel=1e-9)
+        assert 0.0 < got < 2.0 * 0.9  # two feet on the ground against the schedule cost
+    finally:
+        env.close()
+    env = make()
+    try:
+        env.reset(seed=0)
+        assert env.unwrapped.reward_terms(np.zeros(12))["contact_schedule"] == 0.0  # off by default
+    finally:
+        env.close()
+
+
+def test_contact_schedule_force_must_be_positive():
+    with pytest.raises(ValueError, match="contact_force_n"):
+        go1env.RewardConfig(contact_force_n=0.0)

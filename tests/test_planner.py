@@ -208,6 +208,38 @@ def test_refinement_never_ends_worse_than_plain_sampling_from_the_same_draw(home
         refined.close()
 
 
+def test_refinement_rounds_roll_out_refine_samples_candidates(home_state):
+    _, data = home_state
+    ps = sampler(dataclasses.replace(TINY, n_samples=6, refine_iterations=1, refine_samples=3))
+    try:
+        calls = []
+        roll = ps._rollout
+        ps._rollout = lambda knots: calls.append(len(knots)) or roll(knots)
+        cost = ps.plan(data)
+        assert calls == [6, 3]
+        last = ps.rollout_candidates()
+        assert len(last["costs"]) == 3 and last["ctrl"].shape[0] == 3
+        assert cost <= last["costs"][0] + 1e-12  # round 2's candidate 0 is round 1's winner
+    finally:
+        ps.close()
+
+
+def test_planning_without_warmstart_is_the_same_physics(home_state):
+    # The solver's starting point changes, not its solution: states agree to the solver tolerance.
+    _, data = home_state
+    cfg = dataclasses.replace(TINY, n_samples=3)
+    warm, cold = sampler(cfg), sampler(dataclasses.replace(cfg, planning_warmstart=False))
+    try:
+        assert not warm.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_WARMSTART
+        assert cold.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_WARMSTART
+        c_warm, c_cold = warm.plan(data), cold.plan(data)
+        np.testing.assert_allclose(cold.state_out, warm.state_out, atol=1e-4)
+        assert c_cold == pytest.approx(c_warm, rel=1e-4)
+    finally:
+        warm.close()
+        cold.close()
+
+
 def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration():
     tuned, refined = plannerlib.tuned(), plannerlib.refined()
     assert refined.refine_iterations == 1
@@ -306,6 +338,10 @@ BAD_CONFIGS = {
     "wide exploration negative": ({"wide_exploration": -0.2}, ValueError, "wide_exploration"),
     "refine negative": ({"refine_iterations": -1}, ValueError, "refine_iterations"),
     "n_elite zero": ({"n_elite": 0}, ValueError, "n_elite"),
+    "refine samples above n_samples": ({"n_samples": 4, "refine_samples": 5}, ValueError, "refine_samples"),
+    "refine samples one": ({"refine_samples": 1}, ValueError, "refine_samples"),
+    "warmstart as a number": ({"planning_warmstart": 0}, TypeError, "planning_warmstart"),
+    "frictionloss as text": ({"planning_frictionloss": "no"}, TypeError, "planning_frictionloss"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),
 }
 
@@ -314,6 +350,17 @@ BAD_CONFIGS = {
 def test_bad_planner_config_names_the_field(fields, error, name):
     with pytest.raises(error, match=rf"PlannerConfig\.{name}"):
         plannerlib.PlannerConfig(**fields)
+
+
+def test_dropping_joint_friction_is_the_planning_models_only():
+    s = sampler(dataclasses.replace(TINY, planning_frictionloss=False))
+    try:
+        assert s.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+        sim = go1.make_model("flat")
+        assert not sim.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+        assert (sim.dof_frictionloss[6:] > 0).all()  # the simulated joints keep their friction
+    finally:
+        s.close()
 
 
 def test_planning_cone_is_the_planning_models_only():

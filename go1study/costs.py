@@ -36,6 +36,10 @@ class RolloutBatch:
     ``time`` (N, H) s; ``qpos`` (N, H, 19); ``qvel`` (N, H, 18); ``ctrl``
     (N, H, 12) joint targets; ``sensor(name)`` (N, H, dim) from the model's
     sensors; ``params`` the cost's :class:`CostParams`.
+
+    A batch is a snapshot: quantities several residuals share (leg sensors, the mean foot, the
+    gait phase) are computed once and kept, so build a new batch (``dataclasses.replace``)
+    rather than editing its arrays in place.
     """
 
     time: np.ndarray
@@ -49,7 +53,7 @@ class RolloutBatch:
     kv: float
     torque_limits: np.ndarray
 
-    _legs: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def sensor(self, name: str) -> np.ndarray:
         return self.sensordata[..., self.layout.sensor(name)]
@@ -58,20 +62,47 @@ class RolloutBatch:
         """(N, H, 4, dim): sensor ``<prefix>_<leg>`` of the four legs in order FL, FR, RL, RR.
 
         Computed once per batch; a view into ``sensordata`` when the four sensors are adjacent."""
-        if prefix not in self._legs:
+        if prefix not in self._cache:
             slices = [self.layout.sensor(f"{prefix}_{leg}") for leg in go1.LEGS]
             dim = slices[0].stop - slices[0].start
             start = slices[0].start
             if all(sl.start == start + i * dim and sl.stop == sl.start + dim for i, sl in enumerate(slices)):
                 block = self.sensordata[..., start:start + 4 * dim]
-                self._legs[prefix] = block.reshape(block.shape[:-1] + (4, dim))
+                self._cache[prefix] = block.reshape(block.shape[:-1] + (4, dim))
             else:
-                self._legs[prefix] = np.stack([self.sensordata[..., sl] for sl in slices], axis=-2)
-        return self._legs[prefix]
+                self._cache[prefix] = np.stack([self.sensordata[..., sl] for sl in slices], axis=-2)
+        return self._cache[prefix]
 
     def feet_pos(self) -> np.ndarray:
         """(N, H, 4, 3) foot centre positions."""
         return self.legs("foot_pos")
+
+    # Shared by several residuals, computed once per batch. Sums over the four legs are written
+    # out: numpy's reductions over a trailing axis of 4 on these strided views cost several times
+    # more than three adds.
+    def feet_mean(self) -> np.ndarray:
+        """(N, H, 3) mean foot centre position."""
+        if "feet_mean" not in self._cache:
+            f = self.feet_pos()
+            self._cache["feet_mean"] = (f[..., 0, :] + f[..., 1, :] + f[..., 2, :] + f[..., 3, :]) * 0.25
+        return self._cache["feet_mean"]
+
+    def ground_z(self) -> np.ndarray:
+        """(N, H, 1) height of the lowest foot's bottom: the ground under the robot."""
+        if "ground_z" not in self._cache:
+            z = self.feet_pos()[..., 2]
+            low = np.minimum(np.minimum(z[..., 0], z[..., 1]), np.minimum(z[..., 2], z[..., 3]))
+            self._cache["ground_z"] = low[..., None] - go1.FOOT_RADIUS_M
+        return self._cache["ground_z"]
+
+    def phase(self) -> np.ndarray:
+        """Trot phase at each step: (1, H) when every candidate shares the clock (a replan), else (N, H)."""
+        if "phase" not in self._cache:
+            t = self.time
+            if t.ndim == 2 and (t == t[:1]).all():
+                t = t[:1]
+            self._cache["phase"] = gait.phase_at(t, self.params.cadence_hz)
+        return self._cache["phase"]
 
 
 # --------------------------------------------------------------------------------------
@@ -84,15 +115,15 @@ def _upright(b: RolloutBatch) -> np.ndarray:
 
 
 def _height(b: RolloutBatch) -> np.ndarray:
-    feet_z = b.feet_pos()[..., 2].mean(axis=-1)
+    feet_z = b.feet_mean()[..., 2]
     trunk_z = b.qpos[..., 2]
     return (trunk_z - feet_z - b.params.height_m)[..., None]
 
 
 def _gait(b: RolloutBatch) -> np.ndarray:
     p = b.params
-    ref = gait.trot_reference_heights(gait.phase_at(b.time, p.cadence_hz), p.swing_height_m)
-    return b.feet_pos()[..., 2] - go1.FOOT_RADIUS_M - ref
+    ref = gait.trot_reference_heights(b.phase(), p.swing_height_m)
+    return b.feet_pos()[..., 2] - (ref + go1.FOOT_RADIUS_M)
 
 
 def _contact_schedule(b: RolloutBatch) -> np.ndarray:
@@ -101,17 +132,17 @@ def _contact_schedule(b: RolloutBatch) -> np.ndarray:
     # left on the ground. Foot heights alone cannot say this: a centimetre is almost free.
     p = b.params
     load = b.legs("foot_force")[..., 0]
-    stance = gait.in_stance(gait.phase_at(b.time, p.cadence_hz))
+    stance = gait.in_stance(b.phase())
     return np.minimum(load / p.contact_force_n, 1.0) - stance
 
 
 def _balance(b: RolloutBatch) -> np.ndarray:
     com = b.sensor("com_pos")
     vel = b.sensor("com_vel")
-    feet = b.feet_pos()
-    height = np.maximum(com[..., 2] - feet[..., 2].mean(axis=-1), 0.05)
+    feet = b.feet_mean()
+    height = np.maximum(com[..., 2] - feet[..., 2], 0.05)
     capture = com[..., :2] + vel[..., :2] * np.sqrt(height / GRAVITY)[..., None]
-    return capture - feet[..., :2].mean(axis=-2)
+    return capture - feet[..., :2]
 
 
 def _effort(b: RolloutBatch) -> np.ndarray:
@@ -152,15 +183,13 @@ def _knee_clearance(b: RolloutBatch) -> np.ndarray:
     # Zero while every knee is at least knee_clearance_m above the lowest foot, growing as it
     # drops below: knee and shank strikes are the usual way a sampled plan falls.
     knees = b.legs("knee_pos")[..., 2]
-    ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
-    return np.maximum(b.params.knee_clearance_m - (knees - ground), 0.0)
+    return np.maximum(b.params.knee_clearance_m - (knees - b.ground_z()), 0.0)
 
 
 def _shin_clearance(b: RolloutBatch) -> np.ndarray:
     # The same for a point on each lower shank: a shank on the ground is a failure too.
     shins = b.legs("shin_pos")[..., 2]
-    ground = b.feet_pos()[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M
-    return np.maximum(b.params.shin_clearance_m - (shins - ground), 0.0)
+    return np.maximum(b.params.shin_clearance_m - (shins - b.ground_z()), 0.0)
 
 
 def _control(b: RolloutBatch) -> np.ndarray:
@@ -197,6 +226,18 @@ def apply_norm(r: np.ndarray, norm: str, p: float) -> np.ndarray:
     if norm == "l2":
         return np.sqrt(np.sum(r * r, axis=-1) + p * p) - p
     raise ValueError(f"norm must be one of {list(NORMS)}, got {norm!r}")
+
+
+def summed_norm(r: np.ndarray, norm: str, p: float) -> np.ndarray:
+    """``apply_norm(r, norm, p).sum(axis=1)`` for ``r`` of shape (N, H, dim): each candidate's norm
+    summed over its steps. The element-wise norms sum over steps and dimensions in one
+    contiguous reduction, which is several times faster than reducing a small last axis first."""
+    n = r.shape[0]
+    if norm == "quadratic":
+        return 0.5 * (r * r).reshape(n, -1).sum(axis=1)
+    if norm == "smooth_abs":
+        return (np.sqrt(r * r + p * p) - p).reshape(n, -1).sum(axis=1)
+    return apply_norm(r, norm, p).sum(axis=1)
 
 
 @dataclass(frozen=True)
@@ -278,7 +319,7 @@ class Cost:
             if t.weight == 0:
                 continue
             r = RESIDUALS[t.residual][0](batch)
-            total += t.weight * apply_norm(r, t.norm, t.norm_param).sum(axis=1)
+            total += t.weight * summed_norm(r, t.norm, t.norm_param)
         return total
 
     def breakdown(self, batch: RolloutBatch) -> pd.DataFrame:
@@ -286,7 +327,7 @@ class Cost:
         rows = []
         for t in self.terms:
             r = RESIDUALS[t.residual][0](batch)
-            c = t.weight * apply_norm(r, t.norm, t.norm_param).sum(axis=1)
+            c = t.weight * summed_norm(r, t.norm, t.norm_param)
             rows += [{"candidate": i, "term": t.residual, "cost": float(v)} for i, v in enumerate(c)]
         return pd.DataFrame(rows)
 

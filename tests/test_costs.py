@@ -134,7 +134,7 @@ def test_contact_schedule_scores_each_foot_load_against_the_trot(layout):
     b = make_batch(layout, **{f"foot_force_{leg}": f for leg, f in loads.items()})
     b.time[...] = 0.125
     np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [0.0, 0.5 - 1.0, 1.0 - 1.0, 1.0])
-    b.time[...] = 0.375  # phase 0.75: the pairs swap
+    b = dataclasses.replace(b, time=np.full_like(b.time, 0.375))  # phase 0.75: the pairs swap
     np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [-1.0, 0.5, 1.0, 1.0 - 1.0])
 
 
@@ -285,3 +285,25 @@ def test_legs_stacks_sensors_that_are_not_adjacent(layout):
     b = make_batch(layout, foot_pos_FL=(1, 0, 0), foot_pos_RR=(4, 0, 0))
     b = dataclasses.replace(b, layout=Shuffled())
     np.testing.assert_array_equal(b.legs("foot_pos")[0, 0, :, 0], [4, 0, 0, 1])
+
+
+@pytest.mark.parametrize("norm", costs.NORMS)
+def test_summed_norm_is_the_per_step_norm_summed_over_steps(norm):
+    r = np.random.default_rng(0).normal(size=(5, 7, 3))[:, :, ::-1]  # a strided view, as residuals are
+    np.testing.assert_allclose(costs.summed_norm(r, norm, 0.2), costs.apply_norm(r, norm, 0.2).sum(axis=1),
+                               rtol=1e-12)
+
+
+def test_batch_helpers_match_plain_numpy(layout):
+    b = make_batch(layout, foot_pos_FL=(0.1, 0.2, 0.05), foot_pos_FR=(0.3, -0.2, 0.02),
+                   foot_pos_RL=(-0.2, 0.1, 0.07), foot_pos_RR=(-0.1, -0.3, 0.04))
+    feet = b.feet_pos()
+    np.testing.assert_allclose(b.feet_mean(), feet.mean(axis=-2))
+    np.testing.assert_allclose(b.ground_z(), feet[..., 2].min(axis=-1, keepdims=True) - go1.FOOT_RADIUS_M)
+    # One clock for every candidate: the phase is computed once per step and broadcast.
+    t = np.broadcast_to(np.linspace(0.0, 0.2, H), (N, H)).copy()
+    b = dataclasses.replace(b, time=t)
+    assert b.phase().shape == (1, H)
+    t[1] += 0.1
+    b = dataclasses.replace(b, time=t)
+    np.testing.assert_allclose(b.phase(), np.mod(t * b.params.cadence_hz, 1.0))

@@ -148,6 +148,16 @@ class PlannerConfig:
     refine_samples: int | None = None
     """Refinement: candidates per cross-entropy iteration, the previous winner included (None:
     ``n_samples``)."""
+    refine_cost_ratio: float = 0.0
+    """Refinement on demand: run the cross-entropy iterations only while the first round's best
+    cost is above this multiple of its running baseline (a stumble or a push), and for
+    ``refine_hold_s`` after (0: refine at every replan). The baseline is an exponential average,
+    over ``refine_baseline_s`` of simulated time, of the best costs of the replans that did not
+    refine."""
+    refine_hold_s: float = 0.5
+    """Refinement on demand: keep refining this long after the cost last crossed the ratio (s)."""
+    refine_baseline_s: float = 1.0
+    """Refinement on demand: time constant of the cost baseline (s)."""
     planning_warmstart: bool = True
     """Start the planning model's constraint solver from the last step's accelerations (MuJoCo's
     default). False starts it from the unconstrained ones instead, the same solution to the
@@ -177,6 +187,12 @@ class PlannerConfig:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
+        check_real("PlannerConfig.refine_cost_ratio", self.refine_cost_ratio, min_value=0.0)
+        if 0.0 < self.refine_cost_ratio <= 1.0:
+            raise ValueError(f"PlannerConfig.refine_cost_ratio must be 0 (always refine) or above 1, "
+                             f"got {self.refine_cost_ratio}")
+        check_real("PlannerConfig.refine_hold_s", self.refine_hold_s, min_value=0.0)
+        check_positive("PlannerConfig.refine_baseline_s", self.refine_baseline_s)
         if self.refine_samples is not None:
             check_int("PlannerConfig.refine_samples", self.refine_samples, min_value=2, max_value=self.n_samples)
         for flag in ("planning_warmstart", "planning_frictionloss"):
@@ -319,8 +335,10 @@ class PredictiveSampler:
         self.reset_stats()
 
     def reset_stats(self) -> None:
-        """Zero the counters: replans, wall time in plan() and in rollouts, candidates rolled out."""
-        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0, "rollouts": 0}
+        """Zero the counters: replans, wall time in plan() (total and longest) and in rollouts,
+        candidates rolled out, replans that ran the refinement."""
+        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0, "rollouts": 0, "refined_replans": 0,
+                      "plan_wall_max_s": 0.0}
 
     def reset(self, *, seed: int | None = None, t0: float = 0.0) -> None:
         """Forget the plan (back to holding the home pose) and optionally reseed."""
@@ -331,6 +349,8 @@ class PredictiveSampler:
         self.runners_up = np.zeros((0, self.K, self.model.nu))
         self.best_cost = np.nan
         self.last_costs = None
+        self._cost_baseline = None
+        self._refine_until = -np.inf
 
     def close(self) -> None:
         self._pool.close()
@@ -390,7 +410,9 @@ class PredictiveSampler:
             order = [i for i in np.argsort(costs) if i != best and np.isfinite(costs[i])]
             self.runners_up = knots[order[: self.config.keep_elites]].copy()
         R = self.config.refine_samples or self.N
-        for it in range(self.config.refine_iterations):
+        iterations = self.config.refine_iterations if self._wants_refinement(t, best_cost) else 0
+        self.stats["refined_replans"] += iterations > 0
+        for it in range(iterations):
             # Cross-entropy refinement: refit the mean to the elites, shrink the spread.
             elite = np.argsort(costs)[: self.config.n_elite]
             mean = knots[elite].mean(axis=0)
@@ -405,8 +427,25 @@ class PredictiveSampler:
         self.plan_knots, self.plan_t0, self.best_cost = best_knots, t, float(best_cost)
         self.last_costs = costs.copy()
         self.stats["replans"] += 1
-        self.stats["plan_wall_s"] += _time.perf_counter() - wall0
+        wall = _time.perf_counter() - wall0
+        self.stats["plan_wall_s"] += wall
+        self.stats["plan_wall_max_s"] = max(self.stats["plan_wall_max_s"], wall)
         return self.best_cost
+
+    def _wants_refinement(self, t: float, first_round_cost: float) -> bool:
+        cfg = self.config
+        if cfg.refine_iterations == 0 or cfg.refine_cost_ratio == 0.0:
+            return cfg.refine_iterations > 0
+        if not np.isfinite(first_round_cost):
+            self._refine_until = t + cfg.refine_hold_s
+        elif self._cost_baseline is None:
+            self._cost_baseline = first_round_cost
+        elif first_round_cost > cfg.refine_cost_ratio * self._cost_baseline:
+            self._refine_until = t + cfg.refine_hold_s
+        elif t >= self._refine_until:
+            rate = min(1.0, cfg.replan_period_s / cfg.refine_baseline_s)
+            self._cost_baseline += rate * (first_round_cost - self._cost_baseline)
+        return t < self._refine_until
 
     def _copy_state(self, data: mujoco.MjData) -> None:
         # The real simulation may use another MjModel (full collisions): copy its state by layout.
@@ -469,7 +508,9 @@ class MPCController:
             s = self.planner.stats
             n = max(1, s["replans"])
             out.update(replans=s["replans"], plan_ms_mean=1e3 * s["plan_wall_s"] / n,
-                       rollout_fraction=s["rollout_wall_s"] / max(1e-12, s["plan_wall_s"]))
+                       plan_ms_max=1e3 * s["plan_wall_max_s"],
+                       rollout_fraction=s["rollout_wall_s"] / max(1e-12, s["plan_wall_s"]),
+                       refined_fraction=s["refined_replans"] / n)
         return out
 
     def close(self) -> None:

@@ -240,6 +240,42 @@ def test_planning_without_warmstart_is_the_same_physics(home_state):
         cold.close()
 
 
+def test_refinement_on_demand_runs_from_a_cost_jump_for_the_hold_time():
+    # The trigger alone, on a made-up cost trace: flat at 10, a jump to 50 at 1.0 s, flat again.
+    cfg = dataclasses.replace(TINY, refine_iterations=1, refine_cost_ratio=2.0, refine_hold_s=0.1,
+                              replan_period_s=0.01)
+    ps = sampler(cfg)
+    try:
+        times = np.round(np.arange(0.0, 2.0, 0.01), 6)
+        costs = np.where((times >= 1.0) & (times < 1.05), 50.0, 10.0)
+        refined = np.array([ps._wants_refinement(t, c) for t, c in zip(times, costs)])
+        assert not refined[times < 1.0].any()
+        assert refined[(times >= 1.0) & (times < 1.14)].all()  # the jump, then 0.1 s of hold
+        assert not refined[times >= 1.15].any()
+        # A cost that never settles (nan, inf) refines too.
+        assert ps._wants_refinement(3.0, np.inf)
+        ps.reset()
+        assert not ps._wants_refinement(0.0, 1e6)  # after a reset the first cost is the new baseline
+    finally:
+        ps.close()
+
+
+def test_refinement_on_demand_counts_the_refined_replans(home_state):
+    _, data = home_state
+    always = sampler(dataclasses.replace(TINY, refine_iterations=1))
+    never = sampler(dataclasses.replace(TINY, refine_iterations=1, refine_cost_ratio=1e9))
+    try:
+        for ps in (always, never):
+            for _ in range(3):
+                ps.plan(data)
+        assert always.stats["refined_replans"] == 3 and always.stats["rollouts"] == 3 * 2 * TINY.n_samples
+        assert never.stats["refined_replans"] == 0 and never.stats["rollouts"] == 3 * TINY.n_samples
+        assert 0 < always.stats["plan_wall_max_s"] <= always.stats["plan_wall_s"]
+    finally:
+        always.close()
+        never.close()
+
+
 def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration():
     tuned, refined = plannerlib.tuned(), plannerlib.refined()
     assert refined.refine_iterations == 1
@@ -341,6 +377,10 @@ BAD_CONFIGS = {
     "refine samples above n_samples": ({"n_samples": 4, "refine_samples": 5}, ValueError, "refine_samples"),
     "refine samples one": ({"refine_samples": 1}, ValueError, "refine_samples"),
     "warmstart as a number": ({"planning_warmstart": 0}, TypeError, "planning_warmstart"),
+    "refine cost ratio at 1": ({"refine_cost_ratio": 1.0}, ValueError, "refine_cost_ratio"),
+    "refine cost ratio negative": ({"refine_cost_ratio": -2.0}, ValueError, "refine_cost_ratio"),
+    "refine hold negative": ({"refine_hold_s": -0.1}, ValueError, "refine_hold_s"),
+    "refine baseline zero": ({"refine_baseline_s": 0.0}, ValueError, "refine_baseline_s"),
     "frictionloss as text": ({"planning_frictionloss": "no"}, TypeError, "planning_frictionloss"),
     "cost not a Cost": ({"cost": "walking"}, TypeError, "cost"),
 }

@@ -96,48 +96,54 @@ def paper() -> PPOConfig:
 
 
 def tuned() -> PPOConfig:
-    """What walks here: 16 envs, larger rollouts and batches, pushes of up to 200 N during training.
+    """What walks here: 16 envs, larger rollouts and batches, pushes of 100-200 N during training,
+    and a reward that pays for staying up, for the last cm/s of speed and for feet that load and
+    unload on the trot schedule.
 
-    Other settings tried against the 150 N x 0.2 s test pushes (5 seeds x 4 directions, notebooks
-    05-06; one 3e6-step training run each, so one sample of a noisy outcome). This preset: sampled
-    actions fail 6 of 20 and meet the push bar in 12 of 20, walking at 0.48-0.50 m/s with a trot
-    (schedule agreement 0.74).
+    The reward on top of :func:`go1study.env.default_config`'s: an ``alive`` bonus of 1 per step
+    (after the clip at zero, so it still pays while a push is being survived), the narrow velocity
+    kernel ``tracking_fine`` at weight 1, and the foot-load schedule ``contact_schedule`` at weight
+    2 (the MPC's ``contact_schedule`` residual as a reward). Run with its mean action
+    (``data/policies/ppo_tuned/evaluation.json``), through the runner on 5 walks of 20 s and the 20
+    pushes of notebooks 05-06 (150 N x 0.2 s, 5 seeds x 4 directions): no walk falls, vx
+    0.531-0.533 m/s, vy variance 0.001 m²/s², diagonal pairs together 0.91 / 0.87 of the time
+    (a trot), schedule agreement 0.91; 2 of 20 pushes fail (both -x), 18 of 20 meet the push bar.
+    Sampled actions: one walk falls (seed 0, at 19.6 s), 4 pushes fail, 14 meet the bar.
 
-    * an ``alive`` bonus of 1 and pushes of 100-200 N: the mean action survived all 20 pushes and
-      trots (diagonal pairs agree 0.82 and 0.70 of the time, schedule agreement 0.79) but walked at
-      0.43-0.44 m/s, so only 11 of 20 were back to 0.5 m/s within 2 s; sampled actions fail 8 of 20.
-      Trained again with seed 1, its mean action falls within 3.3-5.1 s in every walk; sampled
-      actions walk at 0.40-0.42 m/s and survive every push they reach (seed 3 falls at 0.45 s,
-      before its push). The outcome depends on the training seed as much as on the setting;
-    * that with velocity tracking weight 3: sampled actions fail 3 of 20 and meet the bar in 17 of
-      20, but walk at 0.445-0.465 m/s (under the 0.45 bar in 2 of 5 seeds), the gait loses its trot
-      (diagonal pairs agree 0.53 and 0.48 of the time, schedule agreement 0.59) and the mean action
-      tips over within 2 s. Not shipped: it trades the walking and gait bars for pushes;
-    * that with ``log_std_init`` -1.5: sampled actions fail 9 of 20; the mean action stalls
-      (0.04-0.20 m/s) in 3 of 5 walks;
-    * a tracking kernel of width 0.1 instead of 0.25 (weight 2): the mean action stands still;
-    * a push curriculum ramping to 300 N (``PushConfig.ramp_steps``): 9 of 20 failed;
-    * the alive bonus and 100-200 N pushes with a second, narrow velocity kernel
-      (``RewardConfig.tracking_fine``, width 0.02 m²/s²) to win back the speed, sampled actions:
+    Every setting tried against those pushes, one 3e6-step training run each (seed 0 unless
+    noted), evaluated the same way:
 
-      ============================  =====  ===========  ==========  =============  =============
-      narrow kernel, training seed  walks  walk vx      push fails  push bar met   diagonal pairs
-      ============================  =====  ===========  ==========  =============  =============
-      weight 1, seed 0              5/5    0.464-0.492  3 of 20     16 of 20       0.48 / 0.51
-      weight 1, seed 1              4/5    0.456-0.487  5 of 20     10 of 20       0.50 / 0.53
-      weight 1, seed 2              4/5    0.455-0.479  5 of 20     15 of 20       0.44 / 0.53
-      weight 1, gait 1.5, seed 0    5/5    0.475-0.507  3 of 20     14 of 20       0.39 / 0.49
-      weight 0.5, seed 0            5/5    0.451-0.471  1 of 20     13 of 20       0.59 / 0.41
-      weight 0.5, seed 1            5/5    0.424-0.468  4 of 20     12 of 20       0.46 / 0.39
-      weight 0.5, seed 2            4/5    0.459-0.497  8 of 20     8 of 20        0.62 / 0.46
-      this preset                   5/5    0.480-0.502  6 of 20     12 of 20       0.61 / 0.65
-      ============================  =====  ===========  ==========  =============  =============
+    ==============================================  ======  =====  ===========  =====  ===  ===========
+    reward and training pushes                      action  walks  walk vx      fails  bar  diag. pairs
+    ==============================================  ======  =====  ===========  =====  ===  ===========
+    session 2's preset: pushes 0-200 N              sample  5/5    0.480-0.502  6      12   0.61 / 0.65
+    the same                                        mean    5/5    0.491-0.500  13
+    alive 1, pushes 100-200 N                       mean    5/5    0.43-0.44    0      11   0.82 / 0.70
+    the same, seed 1                                mean    0/5    (falls within 3.3-5.1 s)
+    the same, velocity tracking weight 3            sample  5/5    0.445-0.465  3      17   0.53 / 0.48
+    the same, ``log_std_init`` -1.5                 sample                      9
+    alive 1, 100-200 N, tracking_fine 1             sample  5/5    0.464-0.492  3      16   0.48 / 0.51
+    the same, seed 1                                sample  4/5    0.456-0.487  5      10   0.50 / 0.53
+    the same, seed 2                                sample  4/5    0.455-0.479  5      15   0.44 / 0.53
+    the same, gait weight 1.5                       sample  5/5    0.475-0.507  3      14   0.39 / 0.49
+    alive 1, 100-200 N, tracking_fine 0.5           sample  5/5    0.451-0.471  1      13   0.59 / 0.41
+    the same, seed 1                                sample  5/5    0.424-0.468  4      12   0.46 / 0.39
+    the same, seed 2                                sample  4/5    0.459-0.497  8      8    0.62 / 0.46
+    tracking_fine 1, contact_schedule 1             sample  3/5    0.440-0.490  7      10   0.66 / 0.58
+    tracking_fine 1, contact_schedule 2 (this)      sample  4/5    0.479-0.501  4      14   0.72 / 0.75
+    the same (this preset, as shipped)              mean    5/5    0.531-0.533  2      18   0.91 / 0.87
+    ==============================================  ======  =====  ===========  =====  ===  ===========
 
-      (walks: seeds without a fall, of 5; diagonal pairs: how often FL-RR and FR-RL are both down
-      or both up, a trot's signature, mean of the 5 walks.) The narrow kernel brings the walk back
-      towards 0.5 m/s in most runs and fewer pushes fail in 6 of 7, but every run lost the trot the
-      gait term asks for, doubling the gait weight included, so none replaced this preset.
+    (action: the policy's mean or actions sampled from its Gaussian; walks: 20 s walks without a
+    fall, of 5; fails and bar: of the 20 push trials; diagonal pairs: how often FL-RR and FR-RL
+    are both down or both up, a trot's signature, mean of the walks.) With ``log_std_init`` -1.5
+    the mean action stalled (0.04-0.20 m/s) in 3 of 5 walks. A push curriculum ramping to 300 N (``PushConfig.ramp_steps``) failed 9 of 20; a tracking kernel of width 0.1 instead of
+    0.25 stood still. The narrow kernel wins back the speed the alive bonus costs but loses the
+    trot; the foot-load schedule gives it back. The training seed moves the failures by as much
+    as the settings do.
     """
+    env = go1env.default_config()
+    reward = dataclasses.replace(env.reward, alive=1.0, tracking_fine=1.0, contact_schedule=2.0)
     return PPOConfig(
         total_timesteps=3_000_000,
         n_envs=16,
@@ -153,7 +159,8 @@ def tuned() -> PPOConfig:
         log_std_init=-1.0,
         normalize_obs=True,
         normalize_reward=True,
-        env=dataclasses.replace(go1env.default_config(), push=go1env.PushConfig(enabled=True, max_force_n=200.0)),
+        env=dataclasses.replace(env, reward=reward,
+                                push=go1env.PushConfig(enabled=True, min_force_n=100.0, max_force_n=200.0)),
     )
 
 

@@ -20,9 +20,13 @@ def test_bench_env_prints_the_ratio_last():
 
 def test_bench_mpc_rtf_reports_each_planner():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_mpc_rtf.py"),
-                          "--duration", "0.05", "--threads", "1"], capture_output=True, text=True, timeout=180,
-                         check=True)
+                          "--duration", "0.05", "--threads", "1", "--push-start", "0.02", "--after-push", "0.03"],
+                         capture_output=True, text=True, timeout=180, check=True)
     lines = out.stdout.strip().splitlines()
-    assert len(lines) == 3, lines
-    for line in lines:
-        assert re.search(r"real-time factor \d+\.\d\d, \d+\.\d ms per replan", line), line
+    assert len(lines) == 3 * 2 + 1, lines  # three presets x (walk, push), then the summary
+    for line in lines[:-1]:
+        assert re.search(r"real-time factor \d+\.\d\d, \d+\.\d ms per replan \(longest \d+\.\d\), "
+                         r"refined \d+ % of replans", line), line
+    assert sum(line.startswith("refined,") and "refined 100 % of replans" in line for line in lines) == 2
+    assert sum(line.startswith("tuned,") and "refined 0 % of replans" in line for line in lines) == 2
+    assert re.fullmatch(r"lowest real-time factor of tuned\(\): \d+\.\d\d", lines[-1]), lines[-1]

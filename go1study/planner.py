@@ -161,8 +161,9 @@ class PlannerConfig:
     refine. Along a walk of :func:`tuned` the best cost sits at 8-17 and jumps to 25-30 at a
     stumble and to 100-600 before a fall. Tried with :func:`refined` at ratio 2 and a 0.5 s hold
     (warm start off): it refined in 6-21 % of the replans of 5 walks of 20 s, and 1 of them fell
-    (seed 1, at 9.2 s), which neither :func:`tuned` nor :func:`refined` does; on the 9 push trials
-    :func:`tuned` misses, 1 fell (-y, seed 3) and 7 met the push bar. Off in every preset."""
+    (seed 1, at 9.2 s), which neither :func:`tuned` nor :func:`refined` does; of the 20 push
+    trials, 2 fell (-y seed 3, -x seed 0) and 14 met the push bar (:func:`refined`: 1 and 19,
+    :func:`tuned`: 3 and 11). Off in every preset."""
     refine_hold_s: float = 0.5
     """Refinement on demand: keep refining this long after the cost last crossed the ratio (s)."""
     refine_baseline_s: float = 1.0

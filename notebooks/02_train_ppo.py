@@ -21,7 +21,7 @@
 # which joints it works hardest, and a small Optuna study, the tuning method the paper used.
 #
 # **How long it takes.** Full mode retrains both presets from scratch: `rl.tuned()` (3 million
-# steps) took about 19 minutes on this 2-core machine (beside one other single-threaded job), `rl.paper()` (1 million steps, one env, so
+# steps) took about 24 minutes on this 2-core machine (beside a second training run), `rl.paper()` (1 million steps, one env, so
 # many small updates) about 17 minutes; the Optuna study (6 trials of 200 000 steps) about
 # 12 minutes; evaluation and videos a few minutes more: **about 1 hour**. Finished trainings and
 # trials are cached, so a rerun takes about a minute. Fast mode (`GO1STUDY_FAST=1`) trains for a
@@ -108,11 +108,14 @@ pd.DataFrame(env_rows).set_index("preset").T
 # ## The reward
 #
 # The reward of each control step is a weighted sum of the terms below, clipped at zero (staying
-# alive is always worth something), plus an optional `alive` bonus on top of the clip (0 in the
-# shipped policy; `rl.tuned()`'s docstring says what it did). A failure ends the episode with the
+# alive is always worth something), plus an `alive` bonus on top of the clip, so that surviving a
+# push still pays while every other term is clipped away. A failure ends the episode with the
 # `termination` penalty. A weight of 0 disables a term. Positive terms reward tracking the command
-# and the trot schedule (the feet follow the same 2 Hz clock the planner's gait cost uses, and the
-# policy sees the clock in its observation); negative terms penalize vertical bouncing, tilting,
+# (a wide velocity kernel that gets the robot moving and a narrow one, `tracking_fine`, that pays
+# for the last few cm/s) and the trot schedule, twice: each foot's height against the schedule
+# (`gait`) and each foot's load from its touch sensor (`contact_schedule`: loaded in the stance
+# half, unloaded in the swing half). The feet follow the same 2 Hz clock the planner's gait cost
+# uses, and the policy sees the clock in its observation. Negative terms penalize vertical bouncing, tilting,
 # crouching, heading drift, torque, jerky actions and straying from the home pose. The values of
 # the shipped policy, of `rl.tuned()` and what each term measures:
 

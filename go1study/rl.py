@@ -130,8 +130,11 @@ def tuned() -> PPOConfig:
     the same, seed 1                                sample  5/5    0.424-0.468  4      12   0.46 / 0.39
     the same, seed 2                                sample  4/5    0.459-0.497  8      8    0.62 / 0.46
     tracking_fine 1, contact_schedule 1             sample  3/5    0.440-0.490  7      10   0.66 / 0.58
+    the same                                        mean    5/5    0.437-0.450  3      8    0.84 / 0.74
     tracking_fine 1, contact_schedule 2 (this)      sample  4/5    0.479-0.501  4      14   0.72 / 0.75
     the same (this preset, as shipped)              mean    5/5    0.531-0.533  2      18   0.91 / 0.87
+    this preset, seed 1                             sample  5/5    0.444-0.464  8      6    0.70 / 0.64
+    this preset, seed 1                             mean    5/5    0.514-0.517  7      13   0.83 / 0.75
     ==============================================  ======  =====  ===========  =====  ===  ===========
 
     (action: the policy's mean or actions sampled from its Gaussian; walks: 20 s walks without a
@@ -140,7 +143,9 @@ def tuned() -> PPOConfig:
     the mean action stalled (0.04-0.20 m/s) in 3 of 5 walks. A push curriculum ramping to 300 N (``PushConfig.ramp_steps``) failed 9 of 20; a tracking kernel of width 0.1 instead of
     0.25 stood still. The narrow kernel wins back the speed the alive bonus costs but loses the
     trot; the foot-load schedule gives it back. The training seed moves the failures by as much
-    as the settings do.
+    as the settings do: seed 1 of this preset trots and walks as well, but fails 7 of the 20
+    pushes where seed 0 (shipped) fails 2. Two runs sharing the two cores trained in 1,063 s
+    (seed 1) and 1,427 s (seed 0, beside evaluation jobs as well).
     """
     env = go1env.default_config()
     reward = dataclasses.replace(env.reward, alive=1.0, tracking_fine=1.0, contact_schedule=2.0)

@@ -278,10 +278,11 @@ def refined() -> PlannerConfig:
     every 0.02 s instead of 0.01 s (back to :func:`tuned`'s compute per simulated second) fell in 4
     of the 9 and in 3 of 3 plain 20 s walks: replanning often matters more than sampling more.
 
-    The price is speed: ``benchmarks/bench_mpc_rtf.py`` measured a real-time factor of 0.34 over
-    4 s and 0.35 over 20 s on 2 cores (28-29 ms per replan), against 0.70 and 0.73 for
-    :func:`tuned` in the same runs. That is under the study's 0.5 bar, so the comparison keeps
-    plain predictive sampling. Ways to make it cheaper are measured in the docstrings of
+    The price is speed: ``benchmarks/bench_mpc_rtf.py`` measured a real-time factor of 0.41 on
+    its 4 s walk and 0.42 on its push trial on 2 cores (23.5-24.1 ms per replan, the longest
+    36.5 ms), against 0.73 and 0.78 for :func:`tuned` in the same run (before the cost evaluation
+    was made 2.4x faster: 0.34-0.35 against 0.70-0.73). That is under the study's 0.5 bar, so the
+    comparison keeps plain predictive sampling. Ways to make it cheaper are measured in the docstrings of
     ``PlannerConfig.refine_samples``, ``refine_cost_ratio``, ``planning_warmstart`` and
     ``planning_frictionloss``; each combination run on walks and pushes lost a 20 s walk that this
     preset keeps, so none became a preset. A 0.015 s planning

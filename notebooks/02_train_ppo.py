@@ -21,7 +21,7 @@
 # which joints it works hardest, and a small Optuna study, the tuning method the paper used.
 #
 # **How long it takes.** Full mode retrains both presets from scratch: `rl.tuned()` (3 million
-# steps) took about 24 minutes on this 2-core machine (beside a second training run), `rl.paper()` (1 million steps, one env, so
+# steps) took 19 minutes alone on this 2-core machine (and reproduced the shipped weights exactly), `rl.paper()` (1 million steps, one env, so
 # many small updates) about 17 minutes; the Optuna study (6 trials of 200 000 steps) about
 # 12 minutes; evaluation and videos a few minutes more: **about 1 hour**. Finished trainings and
 # trials are cached, so a rerun takes about a minute. Fast mode (`GO1STUDY_FAST=1`) trains for a

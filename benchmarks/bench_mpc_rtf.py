@@ -5,9 +5,8 @@ iteration per replan), each on a flat walk and on one 150 N push trial of notebo
 prints per run simulated seconds per wall second (planning included), the mean and the longest
 wall time of a replan, the share of replans that ran a refinement, and the share of planning
 spent in rollouts. The last line is the lowest real-time factor of ``tuned()``, the comparison's
-MPC. Run it with nothing else on the machine: these are
-wall-clock numbers, and this machine's speed drifts by 10-20 % over a day, so compare presets
-within one run.
+MPC. Run it with nothing else on the machine: these are wall-clock numbers, and this machine's
+speed drifts by 10-20 % over a day, so compare presets within one run.
 
     python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N] [--push-seed 1] [--push-direction -y]
                                        [--push-start S] [--after-push 2.5]

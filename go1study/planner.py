@@ -152,14 +152,15 @@ class PlannerConfig:
     05-06, 1 of 20 fell (-y, seed 1, at 5.8 s) and 18 of 20 met the push bar, as :func:`refined`
     does, but 1 of 5 plain 20 s walks fell (seed 4, at 13.8 s); its real-time factor was 0.47-0.58
     where :func:`tuned` reached 0.62-0.66 and :func:`refined` 0.30-0.33 in the same run. With the
-    joint friction kept, 1 of the 9 push trials :func:`tuned` misses fell, at 0.43-0.47."""
+    joint friction kept, 1 of the 9 push trials :func:`tuned` misses fell (real-time factor
+    0.43-0.57 in the same runs)."""
     refine_cost_ratio: float = 0.0
     """Refinement on demand: run the cross-entropy iterations only while the first round's best
     cost is above this multiple of its running baseline (a stumble or a push), and for
     ``refine_hold_s`` after (0: refine at every replan). The baseline is an exponential average,
     over ``refine_baseline_s`` of simulated time, of the best costs of the replans that did not
-    refine. Along a walk of :func:`tuned` the best cost sits at 8-17 and jumps to 25-30 at a
-    stumble and to 100-600 before a fall. Tried with :func:`refined` at ratio 2 and a 0.5 s hold
+    refine. Along a push trial of :func:`tuned` the best cost sat at 6-17, rose to 25-30 at a
+    small stumble, to 260-600 at a bad one it survived, and to about 100 under the 150 N push. Tried with :func:`refined` at ratio 2 and a 0.5 s hold
     (warm start off): it refined in 6-21 % of the replans of 5 walks of 20 s, and 1 of them fell
     (seed 1, at 9.2 s), which neither :func:`tuned` nor :func:`refined` does; of the 20 push
     trials, 2 fell (-y seed 3, -x seed 0) and 14 met the push bar (:func:`refined`: 1 and 19,
@@ -171,14 +172,15 @@ class PlannerConfig:
     planning_warmstart: bool = True
     """Start the planning model's constraint solver from the last step's accelerations (MuJoCo's
     default). False starts it from the unconstrained ones instead: the same solution to the
-    solver's tolerance (rollout states agree to 1e-5) in fewer Newton iterations along a walk (2.8
+    solver's tolerance (after 30 steps, positions agree to about 1e-5 and velocities to about 1e-3)
+    in fewer Newton iterations along a walk (2.8
     instead of 3.9 per step), so a batch of 32 rollouts of 30 steps took 10.0 instead of 10.8-11.8
     ms on 2 threads and 16.9-17.9 instead of 20.8-21.1 ms on one. Kept on in the presets, whose
     measured numbers were made with it."""
     planning_frictionloss: bool = True
     """Keep the joints' dry friction (0.2 N·m per joint in the shipped MJCF) in the planning model.
-    False drops it there only: about 12 fewer constraint rows per step (12.6 instead of 24.5 along
-    a walk), a batch of 32 rollouts in 9.3 instead of 11.8 ms on 2 threads, and a slightly
+    False drops it there only: 12 fewer constraint rows per step (6.2 instead of 18.2 in the
+    rollouts of a walk), a batch of 32 rollouts in 9.3 instead of 11.8 ms on 2 threads, and a slightly
     different model (joints up to 0.09 rad and the trunk 9 mm apart after the 0.3 s horizon).
     See ``refine_samples`` for what it did in a preset."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
@@ -282,12 +284,12 @@ def refined() -> PlannerConfig:
     its 4 s walk and 0.42 on its push trial on 2 cores (23.5-24.1 ms per replan, the longest
     36.5 ms), against 0.73 and 0.78 for :func:`tuned` in the same run (before the cost evaluation
     was made 2.4x faster: 0.34-0.35 against 0.70-0.73). That is under the study's 0.5 bar, so the
-    comparison keeps plain predictive sampling. Ways to make it cheaper are measured in the docstrings of
-    ``PlannerConfig.refine_samples``, ``refine_cost_ratio``, ``planning_warmstart`` and
-    ``planning_frictionloss``; each combination run on walks and pushes lost a 20 s walk that this
-    preset keeps, so none became a preset. A 0.015 s planning
-    step (20 steps a rollout) fell in 1 and missed the bar in 2 of the 9 push trials :func:`tuned`
-    misses, and 0.02 s fell in a plain walk at 2.4 s.
+    comparison keeps plain predictive sampling. Ways to make it cheaper are measured in the
+    docstrings of ``PlannerConfig.refine_samples``, ``refine_cost_ratio``, ``planning_warmstart``
+    and ``planning_frictionloss``: the two run on all 20 pushes and 5 walks each lost a 20 s walk
+    that this preset keeps, so none became a preset. A 0.015 s planning step (20 steps a rollout)
+    fell in 1 and missed the bar in 2 of the 9 push trials :func:`tuned` misses, and 0.02 s fell in
+    a plain walk at 2.4 s.
     """
     return dataclasses.replace(tuned(), refine_iterations=1)
 

@@ -140,8 +140,9 @@ def tuned() -> PPOConfig:
     (action: the policy's mean or actions sampled from its Gaussian; walks: 20 s walks without a
     fall, of 5; fails and bar: of the 20 push trials; diagonal pairs: how often FL-RR and FR-RL
     are both down or both up, a trot's signature, mean of the walks.) With ``log_std_init`` -1.5
-    the mean action stalled (0.04-0.20 m/s) in 3 of 5 walks. A push curriculum ramping to 300 N (``PushConfig.ramp_steps``) failed 9 of 20; a tracking kernel of width 0.1 instead of
-    0.25 stood still. The narrow kernel wins back the speed the alive bonus costs but loses the
+    the mean action stalled (0.04-0.20 m/s) in 3 of 5 walks. A push curriculum ramping to 300 N
+    (``PushConfig.ramp_steps``) failed 9 of 20; a tracking kernel of width 0.1 instead of 0.25
+    stood still. The narrow kernel wins back the speed the alive bonus costs but loses the
     trot; the foot-load schedule gives it back. The training seed moves the failures by as much
     as the settings do: seed 1 of this preset trots and walks as well, but fails 7 of the 20
     pushes where seed 0 (shipped) fails 2. Two runs sharing the two cores trained in 1,063 s

@@ -9,7 +9,13 @@ alike. Training is ``go1study.rl.train`` for ``--timesteps`` steps (its
 The last line is the ratio training/raw: the share of training time that is
 simulation rather than learning.
 
-    python benchmarks/bench_train.py [--timesteps 50000] [--raw-steps 16000] [--preset tuned]
+``--vec-env dummy,workers`` repeats the whole measurement for each vectorized
+env in the same run (the first is the reference) and prints each one's
+training steps/s and its speedup over the first, before the ratio line of the
+last one. ``workers`` splits the envs over one process per core
+(:class:`go1study.vecenv.WorkerVecEnv`) and trains the same numbers as ``dummy``.
+
+    python benchmarks/bench_train.py [--timesteps 50000] [--raw-steps 16000] [--preset tuned] [--vec-env dummy,workers]
 """
 
 from __future__ import annotations
@@ -58,6 +64,9 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=None, help="override the preset's number of envs")
     parser.add_argument("--n-steps", type=int, default=None, help="override the preset's rollout length per env")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--vec-env", default=None,
+                        help="comma-separated vectorized envs to measure side by side (dummy, workers, subproc); "
+                             "default: the preset's")
     args = parser.parse_args()
     if args.timesteps < 1 or args.raw_steps < 1:
         parser.error(f"--timesteps and --raw-steps must be >= 1, got {args.timesteps} and {args.raw_steps}")
@@ -72,25 +81,39 @@ def main() -> None:
     if cfg.batch_size > cfg.n_steps * cfg.n_envs:
         cfg = dataclasses.replace(cfg, batch_size=cfg.n_steps * cfg.n_envs)
     torch.set_num_threads(cfg.torch_threads)
-
-    raw_before = raw_steps_per_s(cfg, args.raw_steps, args.seed)
-    with tempfile.TemporaryDirectory(prefix="bench_train_") as tmp:
-        out = rl.train(cfg, tmp, progress=False)
-        meta = json.loads((out / "meta.json").read_text())
-    raw_after = raw_steps_per_s(cfg, args.raw_steps, args.seed)
-    raw = 0.5 * (raw_before + raw_after)
-    train = float(meta["steps_per_s"])
+    kinds = args.vec_env.split(",") if args.vec_env else [cfg.vec_env]
+    for kind in kinds:
+        if kind not in ("dummy", "workers", "subproc"):
+            parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, subproc")
 
     print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, sb3 {stable_baselines3.__version__}, "
           f"torch {torch.__version__} ({cfg.torch_threads} thread), python {platform.python_version()}")
-    print(f"preset {args.preset}: {cfg.n_envs} envs ({cfg.vec_env}), n_steps {cfg.n_steps}, batch {cfg.batch_size}, "
-          f"{cfg.n_epochs} epochs, net {list(cfg.net_arch)}, obs norm {cfg.normalize_obs}")
-    print(f"raw vec-env steps/s (random actions, no learning): {raw:,.0f}  "
-          f"(before training {raw_before:,.0f}, after {raw_after:,.0f}; {args.raw_steps} steps each)")
-    print(f"PPO training env steps/s (rl.train, {meta['total_timesteps']} steps in {meta['wall_time_s']:.1f} s): "
-          f"{train:,.0f}")
-    print(f"ratio train/raw: {train / raw:.2f}")
+    first = None
+    for kind in kinds:
+        c = dataclasses.replace(cfg, vec_env=kind)
+        raw, train, meta = measure(c, args.raw_steps, args.seed)
+        workers = f", {rl.worker_count(c)} workers" if kind == "workers" else ""
+        print(f"preset {args.preset}: {c.n_envs} envs ({kind}{workers}), n_steps {c.n_steps}, batch {c.batch_size}, "
+              f"{c.n_epochs} epochs, net {list(c.net_arch)}, obs norm {c.normalize_obs}")
+        print(f"  raw vec-env steps/s (random actions, no learning): {raw[0]:,.0f}  "
+              f"(before training {raw[1]:,.0f}, after {raw[2]:,.0f}; {args.raw_steps} steps each)")
+        print(f"  PPO training env steps/s (rl.train, {meta['total_timesteps']} steps in {meta['wall_time_s']:.1f} s): "
+              f"{train:,.0f}")
+        if first is None:
+            first = (kind, train)
+        else:
+            print(f"  training speedup {kind}/{first[0]}: {train / first[1]:.2f}")
+    print(f"ratio train/raw: {train / raw[0]:.2f}")
 
+
+def measure(cfg: rl.PPOConfig, raw_steps: int, seed: int):
+    """(raw mean, before, after), training steps/s and the run's meta for one config."""
+    raw_before = raw_steps_per_s(cfg, raw_steps, seed)
+    with tempfile.TemporaryDirectory(prefix="bench_train_") as tmp:
+        out = rl.train(cfg, tmp, progress=False)
+        meta = json.loads((out / "meta.json").read_text())
+    raw_after = raw_steps_per_s(cfg, raw_steps, seed)
+    return (0.5 * (raw_before + raw_after), raw_before, raw_after), float(meta["steps_per_s"]), meta
 
 if __name__ == "__main__":
     main()

@@ -120,7 +120,7 @@ def test_paper_preset_is_the_papers_ppo():
 
 def test_tuned_preset_trains_with_pushes_on_many_envs():
     cfg = rl.tuned()
-    assert cfg.n_envs >= 8 and cfg.vec_env == "dummy"
+    assert cfg.n_envs >= 8 and cfg.vec_env == "workers"
     assert cfg.env.push.enabled and cfg.env.push.max_force_n >= 150.0
     assert cfg.batch_size <= cfg.n_steps * cfg.n_envs
 
@@ -135,6 +135,8 @@ BAD = {
     "timesteps float": ({"total_timesteps": 1e6}, TypeError, "total_timesteps"),
     "n_envs zero": ({"n_envs": 0}, ValueError, "n_envs"),
     "vec_env unknown": ({"vec_env": "ray"}, ValueError, "vec_env"),
+    "workers negative": ({"n_workers": -1}, ValueError, "n_workers"),
+    "more workers than envs": ({"n_envs": 2, "n_workers": 3}, ValueError, "n_workers"),
     "learning rate zero": ({"learning_rate": 0.0}, ValueError, "learning_rate"),
     "n_steps one": ({"n_steps": 1}, ValueError, "n_steps"),
     "batch one": ({"batch_size": 1}, ValueError, "batch_size"),
@@ -164,9 +166,18 @@ def test_train_rejects_a_non_config(tmp_path):
 
 def test_bench_train_prints_the_ratio_last():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
-                          "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64"],
+                          "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64",
+                          "--vec-env", "dummy,workers"],
                          capture_output=True, text=True, timeout=180, check=True)
-    lines = out.stdout.strip().splitlines()
+    lines = [line.strip() for line in out.stdout.strip().splitlines()]
     assert re.fullmatch(r"ratio train/raw: \d+\.\d\d", lines[-1]), lines[-1]
-    assert any(line.startswith("raw vec-env steps/s") for line in lines)
-    assert any(line.startswith("PPO training env steps/s") for line in lines)
+    # One measurement per vectorized env, side by side, then the speedup of the second over the first.
+    assert sum(line.startswith("raw vec-env steps/s") for line in lines) == 2
+    assert sum(line.startswith("PPO training env steps/s") for line in lines) == 2
+    assert any(re.fullmatch(r"training speedup workers/dummy: \d+\.\d\d", line) for line in lines)
+
+
+def test_bench_train_rejects_an_unknown_vec_env():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
+                          "--vec-env", "dummy,ray"], capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0 and "'ray'" in out.stderr and "dummy, workers, subproc" in out.stderr

@@ -137,7 +137,15 @@ def tuned() -> PPOConfig:
     (No walk fell in any row, 15 seeds each.) Beyond 3 million steps the push failures drop from
     13 of 60 to 1-3 of 60 and stay there; 3.75 million is the first such checkpoint and the one
     that fits the 20-minute budget. That it fails none of the bar's 20 pushes is partly the draw:
-    its neighbours fail 1 of those 20.
+    its neighbours fail 1 of those 20. The training seed matters more than the length: this
+    preset with seed 1 (3.75 million steps) walks 15 of 15 at 0.459-0.467 m/s with diagonal pairs
+    0.81 / 0.76, but fails 4 of the bar's 20 pushes (1 -x, 3 -y), meets the bar in 16, and fails
+    10 of the 40 of seeds 5-14. The shipped policy is seed 0.
+
+    Trained alone from scratch on this 2-core machine, ``python -m go1study.rl train --preset
+    tuned`` took 912 s of training (4,114 steps/s; 15 min 18 s for the whole command) and gave
+    the 3.75-million checkpoint of the ``DummyVecEnv`` run above, weights, normalization and
+    learning curve, bit for bit.
 
     Every reward and push setting tried before, one 3e6-step training run each (seed 0 unless
     noted), evaluated on the 5 walks and the 20 pushes of seeds 0-4:

@@ -147,6 +147,17 @@ class WorkerVecEnv(VecEnv):
                 work_remote.close()
                 self.remotes.append(remote)
                 self.processes.append(proc)
+        for remote, proc in zip(self.remotes[1:], self.processes):
+            try:
+                remote.send(("get_spaces", None))
+                remote.recv()
+            except (EOFError, ConnectionResetError, BrokenPipeError) as err:
+                self.close()
+                raise RuntimeError(
+                    f"WorkerVecEnv: a worker process exited while starting (exit code {proc.exitcode}). "
+                    f"Under the {start_method!r} start method each worker imports the main script again, so a "
+                    "script that trains with vec_env='workers' must do so under `if __name__ == \"__main__\":`; "
+                    "or train with vec_env='dummy', which gives the same numbers on one core.") from err
         here = self.remotes[0].venv
         super().__init__(len(env_fns), here.observation_space, here.action_space)
         self.metadata = here.metadata

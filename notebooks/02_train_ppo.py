@@ -20,9 +20,10 @@
 # shipped policy, how that policy does on the paper's standardized task and under 150 N pushes,
 # which joints it works hardest, and a small Optuna study, the tuning method the paper used.
 #
-# **How long it takes.** Full mode retrains both presets from scratch: `rl.tuned()` (3 million
-# steps) took 19 minutes alone on this 2-core machine (and reproduced the shipped weights exactly), `rl.paper()` (1 million steps, one env, so
-# many small updates) about 17 minutes; the Optuna study (6 trials of 200 000 steps) about
+# **How long it takes.** Full mode retrains both presets from scratch: `rl.tuned()` (3.75 million
+# steps, its envs stepped on both cores) took 15 minutes alone on this 2-core machine and
+# reproduced the shipped weights exactly; `rl.paper()` (1 million steps, one env, so many small
+# updates) about 17 minutes; the Optuna study (6 trials of 200 000 steps) about
 # 12 minutes; evaluation and videos a few minutes more: **about 1 hour**. Finished trainings and
 # trials are cached, so a rerun takes about a minute. Fast mode (`GO1STUDY_FAST=1`) trains for a
 # couple of thousand steps and runs a 2-trial study: well under a minute.
@@ -135,7 +136,9 @@ reward
 #
 # In fast mode the cell trains `rl.tuned()` shrunk to 2 envs and 2 048 steps (seconds), and
 # `rl.paper()` for 256 steps: enough to prove the loop, not to walk. In full mode it trains both
-# presets in full (about 25 and 17 minutes). A folder that already holds a policy trained with the
+# presets in full (about 15 and 17 minutes). `rl.tuned()` steps its 16 envs in two shares at once,
+# one in this process and one in a worker process (`vec_env="workers"`, `go1study.vecenv`); that
+# trains exactly what one process stepping all 16 would, about 1.3 times faster here. A folder that already holds a policy trained with the
 # same config is reused (`tuning.ensure_trained`).
 
 # %%

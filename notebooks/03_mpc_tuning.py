@@ -312,16 +312,18 @@ media.show_video(frames, fps=VIDEO_FPS)
 # Sampling more does not fix that (64 candidates fell more often than 32), but spending the same
 # extra rollouts *around the best candidates* does: `planner.refined()` is `tuned()` plus one
 # cross-entropy iteration per replan, which draws 31 new candidates around the mean of the best 4
-# with half the spread and keeps the better winner. It doubles the rollouts per replan, so it runs
-# at about half the real-time factor. Predictive sampling stays the paper's method and the
-# comparison's default; `planner.refined()`'s docstring has its numbers over all 20 pushes. Here
+# with half the spread and keeps the better winner (`planner.with_refinement(cfg)` adds it to any
+# config). It doubles the rollouts per replan; to win part of that back, its planning model leaves
+# out the joints' dry friction and starts the constraint solver cold (the simulation keeps both).
+# Predictive sampling stays the paper's method and the comparison's default; `planner.refined()`'s
+# docstring has its numbers over all 20 pushes and its real-time factor. Here
 # both run the same push, one that `tuned()` does not survive (in fast mode: tiny planners, a
 # short push).
 
 # %%
 if FAST:
     small = dataclasses.replace(BASE, n_samples=8, horizon_s=0.1)
-    refine_pair = {"tuned": small, "refined": dataclasses.replace(small, refine_iterations=1)}
+    refine_pair = {"tuned": small, "refined": planner.with_refinement(small)}
     refine_scenario = experiments.push_scenario(REFINE_SEED, REFINE_DIRECTION, force_n=PUSH_FORCE_N, duration_s=0.6,
                                                 earliest_s=0.2, spread_s=0.0, after_push_s=0.2)
 else:

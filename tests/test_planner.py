@@ -276,10 +276,17 @@ def test_refinement_on_demand_counts_the_refined_replans(home_state):
         never.close()
 
 
-def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration():
+def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration_in_a_lighter_model():
     tuned, refined = plannerlib.tuned(), plannerlib.refined()
     assert refined.refine_iterations == 1
-    assert dataclasses.replace(refined, refine_iterations=0) == tuned
+    assert not refined.planning_warmstart and not refined.planning_frictionloss
+    assert dataclasses.replace(refined, refine_iterations=0, planning_warmstart=True,
+                               planning_frictionloss=True) == tuned
+    assert plannerlib.with_refinement(tuned) == refined
+    # with_refinement touches only those three fields, whatever the base.
+    small = dataclasses.replace(tuned, n_samples=8, horizon_s=0.1)
+    assert dataclasses.replace(plannerlib.with_refinement(small), refine_iterations=0, planning_warmstart=True,
+                               planning_frictionloss=True) == small
 
 
 def test_antithetic_noise_comes_in_mirrored_pairs(home_state):

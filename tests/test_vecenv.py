@@ -95,3 +95,18 @@ def test_training_with_workers_gives_the_same_policy_as_dummy(tmp_path):
     assert pa.keys() == pb.keys()
     for k in pa:
         assert np.array_equal(pa[k].numpy(), pb[k].numpy()), k
+
+
+def test_a_script_without_a_main_guard_gets_told_how_to_fix_it(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text("import dataclasses\nfrom go1study import rl\n"
+                      "cfg = dataclasses.replace(rl.tuned(), n_envs=2, vec_env='workers', n_workers=2)\n"
+                      "rl._make_vec_env(cfg)\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith("RuntimeError: WorkerVecEnv: a worker process exited while starting"), last
+    assert 'if __name__ == "__main__":' in last and "vec_env='dummy'" in last

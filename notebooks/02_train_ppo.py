@@ -138,7 +138,8 @@ reward
 # `rl.paper()` for 256 steps: enough to prove the loop, not to walk. In full mode it trains both
 # presets in full (about 15 and 17 minutes). `rl.tuned()` steps its 16 envs in two shares at once,
 # one in this process and one in a worker process (`vec_env="workers"`, `go1study.vecenv`); that
-# trains exactly what one process stepping all 16 would, about 1.3 times faster here. A folder that already holds a policy trained with the
+# trains exactly what one process stepping all 16 would, 1.42 times faster here
+# (`python benchmarks/bench_train.py --timesteps 200000 --vec-env dummy,workers`). A folder that already holds a policy trained with the
 # same config is reused (`tuning.ensure_trained`).
 
 # %%

@@ -164,8 +164,8 @@ class WorkerVecEnv(VecEnv):
 
     # -- stepping ---------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
-        # The workers first, so that they step while this process steps its own share.
-        for remote, share in reversed(list(zip(self.remotes, self.shares))):
+        # The workers start at once; this process's own share steps when step_wait receives from it.
+        for remote, share in zip(self.remotes, self.shares):
             remote.send(("step", actions[share.start:share.stop]))
         self.waiting = True
 

@@ -129,61 +129,41 @@ class PlannerConfig:
     """Refinement: candidates 1..k are the previous replan's runners-up, resampled at the
     current time, instead of fresh noise (0: plain predictive sampling)."""
     antithetic: bool = False
-    """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan.
-    (With ``keep_elites=8`` at exploration 0.1 it fell in 5 of 5 20 s walks: off by default.)"""
+    """Refinement: draw the noise in mirrored pairs (+e, -e) around the nominal plan, for a
+    less noisy estimate of the mean; off by default (variants: ``data/ablations/planner.csv``)."""
     perturb_first_knot: bool = True
-    """Add noise to the knot at the current time too (MJPC). False keeps every candidate's
-    immediate action on the nominal plan, so the executed targets do not jump by the noise at
-    every replan; later knots still explore and reach the present through the next replans.
-    Measured with ``tuned()``: False falls within 3 s in 5 of 5 seeds (the planner loses its
-    feedback), so it stays True."""
+    """Add noise to the knot at the current time too, as MJPC does (False keeps every candidate's
+    immediate action on the nominal plan): it is the planner's feedback on the immediate action,
+    so it stays on (variants: ``data/ablations/planner.csv``)."""
     wide_exploration: float = 0.0
-    """Refinement: the second half of the noisy candidates explore with this std (fraction of half
-    the control range) instead of ``exploration``, so each replan tries both small corrections and
-    large ones (0: every candidate uses ``exploration``). Tried on the 9 push trials that
-    ``tuned()`` misses and 3 walks of 20 s: 0.3 beside exploration 0.15 fell in 3 of the 9 and in
-    2 of the 3 walks; beside exploration 0.1, in 4 of the 9 (walks fine). Off in ``tuned()``."""
+    """The second half of the noisy candidates explore with this std (fraction of half the control
+    range) instead of ``exploration``, so each replan tries both small and large corrections (0:
+    every candidate uses ``exploration``; variants: ``data/ablations/planner.csv``)."""
     n_elite: int = 4
     """Cross-entropy: candidates averaged into the next mean."""
     refine_samples: int | None = None
     """Refinement: candidates per cross-entropy iteration, the previous winner included (None:
-    ``n_samples``). Tried at 16 in :func:`refined` (48 rollouts a replan, not 64): on the 150 N
-    pushes of notebooks 05-06, 1 of 20 fell (-y, seed 1, at 5.8 s) and 18 of 20 met the push bar
-    (:func:`refined`: 0 and 20), and 1 of 5 plain 20 s walks fell (seed 4, at 13.8 s); its
-    real-time factor was 0.47-0.58 where :func:`tuned` reached 0.62-0.66 and the refinement with
-    warm start and joint friction on 0.30-0.33 in the same run. With the joint friction kept, 1 of
-    the 9 push trials :func:`tuned` misses fell (real-time factor 0.43-0.57 in the same runs)."""
+    ``n_samples``); fewer make an iteration cheaper (variants: ``data/ablations/planner.csv``)."""
     refine_cost_ratio: float = 0.0
     """Refinement on demand: run the cross-entropy iterations only while the first round's best
     cost is above this multiple of its running baseline (a stumble or a push), and for
-    ``refine_hold_s`` after (0: refine at every replan). The baseline is an exponential average,
-    over ``refine_baseline_s`` of simulated time, of the best costs of the replans that did not
-    refine. Along a push trial of :func:`tuned` the best cost sat at 6-17, rose to 25-30 at a
-    small stumble, to 260-600 at a bad one it survived, and to about 100 under the 150 N push.
-    Tried with :func:`refined`'s refinement at ratio 2 and a 0.5 s hold (warm start off, joint
-    friction kept): it refined in 6-21 % of the replans of 5 walks of 20 s, and 1 of them fell
-    (seed 1, at 9.2 s), which neither :func:`tuned` nor :func:`refined` does; of the 20 push
-    trials, 2 fell (-y seed 3, -x seed 0) and 14 met the push bar (refining at every replan with
-    warm start and friction on: 1 and 19; :func:`tuned`: 3 and 11). Off in every preset."""
+    ``refine_hold_s`` after (0: refine at every replan), to spend the compute only where it is
+    needed. The baseline is an exponential average, over ``refine_baseline_s`` of simulated time,
+    of the best costs of the replans that did not refine. Off in every preset (variants:
+    ``data/ablations/planner.csv``)."""
     refine_hold_s: float = 0.5
     """Refinement on demand: keep refining this long after the cost last crossed the ratio (s)."""
     refine_baseline_s: float = 1.0
     """Refinement on demand: time constant of the cost baseline (s)."""
     planning_warmstart: bool = True
     """Start the planning model's constraint solver from the last step's accelerations (MuJoCo's
-    default). False starts it from the unconstrained ones instead: the same solution to the
-    solver's tolerance (after 30 steps, positions agree to about 1e-5 and velocities to about 1e-3)
-    in fewer Newton iterations along a walk (2.8
-    instead of 3.9 per step), so a batch of 32 rollouts of 30 steps took 10.0 instead of 10.8-11.8
-    ms on 2 threads and 16.9-17.9 instead of 20.8-21.1 ms on one. Off in :func:`refined`; on in
-    :func:`paper` and :func:`tuned`, whose numbers were measured with it."""
+    default); False starts it from the unconstrained ones, which reaches the same solution to the
+    solver's tolerance in fewer Newton iterations along a walk, so rollouts are cheaper. Off in
+    :func:`refined` (timings: ``data/ablations/planner.csv``)."""
     planning_frictionloss: bool = True
-    """Keep the joints' dry friction (0.2 N·m per joint in the shipped MJCF) in the planning model.
-    False drops it there only: 12 fewer constraint rows per step (6.2 instead of 18.2 in the
-    rollouts of a walk), a batch of 32 rollouts in 9.3 instead of 11.8 ms on 2 threads, and a slightly
-    different model (joints up to 0.09 rad and the trunk 9 mm apart after the 0.3 s horizon).
-    Off in :func:`refined` (its docstring has what that measured) and with ``refine_samples``;
-    on in :func:`paper` and :func:`tuned`."""
+    """Keep the joints' dry friction (0.2 N·m per joint in the shipped MJCF) in the planning model;
+    False drops it there only (12 fewer constraint rows per step: cheaper rollouts of a slightly
+    different model). Off in :func:`refined` (timings: ``data/ablations/planner.csv``)."""
     cost: costlib.Cost = field(default_factory=costlib.walking)
     """The planning cost."""
 
@@ -241,21 +221,14 @@ def paper() -> PlannerConfig:
 
 
 def tuned() -> PlannerConfig:
-    """What walks here: 32 candidates, 0.3 s, 4 cubic knots, exploration 0.15, the walking cost.
+    """What walks here: 32 candidates, 0.3 s, 4 cubic knots, exploration 0.15, a pyramidal
+    planning cone and the walking cost.
 
-    Candidates, horizon and knots come from the sweep in notebooks/03_mpc_tuning.py. Its 5 s
-    walks cannot see the falls that came 7-15 s into a 20 s walk, so exploration and the
-    planning model's friction cone were then chosen on 5 seeds x 20 s: exploration 0.1 fell in
-    3 of 5, 0.05 in 5 of 5, 0.15 in none, 0.2 in 1 of 5. The larger noise gives the planner
-    more authority over the immediate action, which is how it catches a stumble. The
-    pyramidal cone makes each planning step about 1.45x cheaper than the simulation's
-    elliptic one, with no more falls (at exploration 0.1: 4 of 5 elliptic, 3 of 5 pyramidal).
-
-    Tried against the 150 N pushes, on the 9 of 20 push trials (notebooks 05 and 06) where this
-    preset fails or is slow to get back to 0.5 m/s (3 of them fall): velocity weight 3 fell in 3,
-    balance weight 2 in 3 (all in seed 2's walk, before its push), 48 candidates in 3, a 0.4 s
-    horizon with 5 knots in 1 (but it fell in 2 of 3 plain 20 s walks, at about 16 s), 0.4 s with
-    velocity weight 3 in 6. None was kept: each moves the failures around rather than removing them.
+    Candidates, horizon and knots come from the planner sweep (:func:`go1study.tuning.sweep_planner`);
+    exploration and the cone from 20 s walks, which show falls that the sweep's short walks do not.
+    The larger noise gives the planner authority over the immediate action, which is how it
+    catches a stumble; the pyramidal cone makes each planning step cheaper. The variants tried:
+    ``data/ablations/planner.csv``.
     """
     return PlannerConfig(n_samples=32, horizon_s=0.3, planning_timestep_s=0.01, n_knots=4,
                          interpolation="cubic", exploration=0.15, replan_period_s=0.01,
@@ -271,43 +244,14 @@ def with_refinement(cfg: PlannerConfig) -> PlannerConfig:
 def refined() -> PlannerConfig:
     """:func:`tuned` plus one cross-entropy iteration per replan, planned in a lighter model.
 
-    The derivative-free refinement the study keeps beside plain predictive sampling (the paper's
-    method and the default of the comparison). After the 32 sampled candidates are scored, 31 new
-    ones are drawn around the mean of the best 4 with half the spread, and the better winner is
-    kept: 64 rollouts a replan instead of 32. The planning model leaves out the joints' dry
-    friction (``planning_frictionloss=False``) and starts its constraint solver from the
-    unconstrained accelerations (``planning_warmstart=False``); the simulation keeps both.
-
-    Measured through the runner on the 150 N x 0.2 s pushes of notebooks 05-06 (5 seeds x 4
-    directions, 10 s trials): none fell and all 20 met the push bar, where :func:`tuned` fails 3
-    and meets 11. On the same trials for seeds 5-9, 2 of 20 fell (-y seeds 8 and 9, at 9.6 and
-    7.6 s, after getting back to 0.5 m/s) and 18 met the bar. In 10 walks of 20 s (seeds 0-9) none
-    fell: vx 0.484-0.499 m/s, vy variance 0.0026-0.0043 m²/s², ``metrics.gait_pattern`` schedule
-    agreement 0.61-0.67 (:func:`tuned`: 0.56-0.58).
-
-    Speed: ``benchmarks/bench_mpc_rtf.py`` on 2 cores measured a real-time factor of 0.57-0.60 on
-    its 4 s walk and 0.54-0.61 on its push trial in two runs (16.0-17.8 ms per replan, the
-    longest 29.8 ms), where :func:`tuned` ran at 0.89-0.90 in the same runs: about two thirds of
-    :func:`tuned`'s speed for twice its rollouts. The lighter model is what pays for it: the same
-    refinement with warm start and joint friction on ran at 0.42 (23.5 ms per replan) beside it.
-    This machine kind's speed drifts; on the day :func:`tuned` ran at 0.73-0.78, two thirds of
-    that is 0.49-0.52, so this preset sits near the 0.5 bar, above it on every run measured.
-
-    Before this preset had the lighter planning model (the same refinement, warm start and joint
-    friction on) it fell in 1 of the 20 pushes (+y, seed 4, at 7.7 s), met the bar in 19, walked
-    5 of 5 (vx 0.484-0.501 m/s) and ran at 0.41-0.42 of real time in ``benchmarks/bench_mpc_rtf.py``
-    (0.73-0.78 for :func:`tuned` in the same run). The variants of it that were measured on the way
-    are in the docstrings of ``PlannerConfig.refine_samples``, ``refine_cost_ratio``,
-    ``planning_warmstart`` and ``planning_frictionloss``.
-
-    The gain is not just the doubled compute. On the 9 push trials :func:`tuned` misses (3 falls),
-    64 plain candidates fell in 6 (three of them are seed 2's walk, which falls at 2.5 s, before
-    its push), where the refinement (warm start and friction on) fell in 1. 16 candidates + 1
-    iteration (32 rollouts, :func:`tuned`'s compute) fell in 3, all of them seed 1's walk at 3.5 s.
-    Replanning every 0.02 s instead of 0.01 s (back to :func:`tuned`'s compute per simulated
-    second) fell in 4 of the 9 and in 3 of 3 plain 20 s walks: replanning often matters more than
-    sampling more. A 0.015 s planning step (20 steps a rollout) fell in 1 and missed the bar in 2
-    of the 9, and 0.02 s fell in a plain walk at 2.4 s.
+    The derivative-free refinement kept beside plain predictive sampling (the paper's method and
+    the default of the comparison). After the 32 sampled candidates are scored, 31 new ones are
+    drawn around the mean of the best 4 with half the spread, and the better winner is kept: 64
+    rollouts a replan instead of 32. The planning model leaves out the joints' dry friction
+    (``planning_frictionloss=False``) and starts its constraint solver cold
+    (``planning_warmstart=False``); the simulation keeps both. It catches pushes that
+    :func:`tuned` does not, at about two thirds of its real-time speed. Measurements and the
+    variants tried: ``data/ablations/planner.csv``.
     """
     return with_refinement(tuned())
 

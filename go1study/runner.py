@@ -275,8 +275,171 @@ def _check_action(action, nu: int) -> tuple[np.ndarray | None, str | None]:
     return ctrl, None
 
 
+class ClosedLoop:
+    """One trial, stepped from event to event: the loop that :func:`run` drives and the live viewer shows.
+
+    Building it makes the scene, resets the robot and the controller; each :meth:`step` advances
+    the physics to the next event (control, log, push start or end) and :meth:`trajectory` gives
+    the record. :meth:`add_push` adds a push during the trial (a push by hand in the viewer);
+    ``run()`` never calls it, so its results are those of the scenario alone.
+
+    Args:
+        controller: an object following :class:`go1study.controllers.Controller`.
+        scenario: the :class:`Scenario` to run.
+    """
+
+    def __init__(self, controller, scenario: Scenario):
+        from go1study.controllers import Controller
+
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario must be a Scenario, got {scenario!r}")
+        if not isinstance(controller, Controller):
+            raise TypeError(f"controller must have control_dt_s, reset() and act(); got {controller!r}")
+        self.controller, self.scenario = controller, scenario
+        self.dt = dt = scenario.model.timestep_s
+        self._ctrl_every = _check_multiple("controller.control_dt_s", controller.control_dt_s, dt)
+        self._log_every = _check_multiple("Scenario.log_dt_s", scenario.log_dt_s, dt)
+        self.n_steps = int(round(scenario.duration_s / dt))
+
+        self.model = model = go1.make_model(scenario.scene, scenario.model)
+        self.data = data = mujoco.MjData(model)
+        self.layout = layout = go1.Layout(model)
+        go1.reset_to_home(model, data)
+        if scenario.init_joint_noise_rad > 0:
+            rng = np.random.default_rng(scenario.seed)
+            data.qpos[layout.joint_qpos] += rng.uniform(-1, 1, len(layout.joint_qpos)) * scenario.init_joint_noise_rad
+            mujoco.mj_forward(model, data)
+        data.ctrl[:] = go1.HOME_JOINTS
+
+        self._windows: list[tuple[int, int, np.ndarray]] = []
+        self._boundaries: list[int] = []
+        for p in scenario.pushes:
+            self._add_window(p)
+        self.added_pushes: list[Push] = []
+        """Pushes added with :meth:`add_push`, in order."""
+        self._logger = _Logger(self.n_steps // self._log_every + 2)
+        self.failed, self.failure_time_s, self.failure_reason = False, None, None
+        self.push_force_n = np.zeros(3)
+        """The push on the trunk over the last step (N, world frame)."""
+        self.done = False
+        self.k = 0
+        """Physics steps taken."""
+        self._wall0 = time.perf_counter()
+        controller.reset(model=model, data=data, scenario=scenario)
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time reached (s)."""
+        return self.k * self.dt
+
+    def _add_window(self, push: Push) -> None:
+        s, e = int(round(push.start_s / self.dt)), int(round(push.end_s / self.dt))
+        self._windows.append((s, e, np.array(push.force_n)))
+        self._boundaries = sorted(set(self._boundaries) | {s, e})
+
+    def push_force(self, k: int) -> np.ndarray:
+        """The total push on the trunk during physics step ``k`` (N, world frame)."""
+        f = np.zeros(3)
+        for s, e, force in self._windows:
+            if s <= k < e:
+                f += force
+        return f
+
+    def add_push(self, push: Push) -> None:
+        """Apply ``push`` as well as the scenario's (a push by hand).
+
+        Raises:
+            ValueError: when it starts before the present or ends after the trial, or lies off the physics step.
+        """
+        if not isinstance(push, Push):
+            raise TypeError(f"push must be a Push, got {push!r}")
+        _check_on_grid("push.start_s", push.start_s, self.dt)
+        _check_on_grid("push.duration_s", push.duration_s, self.dt)
+        if push.start_s < self.time_s - 1e-9:
+            raise ValueError(f"push.start_s={push.start_s:g} s is in the past; the trial is at {self.time_s:g} s")
+        if push.end_s > self.scenario.duration_s + 1e-9:
+            raise ValueError(f"push ends at {push.end_s:g} s, after the trial's duration_s="
+                             f"{self.scenario.duration_s:g} s")
+        self._add_window(push)
+        self.added_pushes.append(push)
+
+    def step(self) -> float:
+        """Advance to the next event; returns the simulated time advanced (s), 0 once :attr:`done`."""
+        if self.done:
+            return 0.0
+        model, data, layout, scenario = self.model, self.data, self.layout, self.scenario
+        k, n_steps = self.k, self.n_steps
+        # mj_step leaves contacts and sensors at the state *before* its last substep; mj_step1
+        # brings them up to date for the current state, and mj_step2 then finishes the same
+        # step, so logging, failure checks and the controller see the present at no extra cost.
+        mujoco.mj_step1(model, data)
+        touching = go1.non_foot_ground_contact(layout, data)
+        nonfoot = touching is not None
+        if nonfoot and not self.failed:
+            self.failed, self.failure_time_s = True, data.time
+            self.failure_reason = f"non-foot ground contact: {touching}"
+        force = self.push_force(k) if k < n_steps else np.zeros(3)
+        self.push_force_n = force
+        if k >= n_steps or (self.failed and scenario.stop_on_failure):
+            mujoco.mj_fwdActuation(model, data)
+            self._logger.log(model, data, layout, force, nonfoot, self.failed)
+            self.done = True
+            return 0.0
+        if k % self._ctrl_every == 0:
+            ctrl, problem = _check_action(self.controller.act(model=model, data=data), model.nu)
+            if problem:
+                self.failed, self.failure_time_s = True, data.time
+                self.failure_reason = f"controller returned an invalid action: {problem}"
+                self.done = True
+                return 0.0
+            data.ctrl[:] = ctrl
+        data.xfrc_applied[layout.trunk_body, :3] = force
+        if k % self._log_every == 0:
+            mujoco.mj_fwdActuation(model, data)  # torques of the new targets, as applied from now on
+            self._logger.log(model, data, layout, force, nonfoot, self.failed)
+        nxt = min((k // self._ctrl_every + 1) * self._ctrl_every, (k // self._log_every + 1) * self._log_every,
+                  n_steps)
+        nxt = min([nxt] + [b for b in self._boundaries if b > k])
+        mujoco.mj_step2(model, data)
+        if nxt - k > 1:
+            mujoco.mj_step(model, data, nstep=nxt - k - 1)
+        self.k = nxt
+        problem = _divergence(data)
+        if problem:
+            # MuJoCo resets the state after a bad position, velocity or acceleration: the trial ends.
+            if not self.failed:
+                self.failure_time_s = nxt * self.dt
+            self.failed, self.failure_reason = True, f"diverged: {problem}"
+            self.done = True
+        return (nxt - k) * self.dt
+
+    def trajectory(self) -> Trajectory:
+        """The record so far: the logged frame and the metadata :func:`run` documents."""
+        wall = time.perf_counter() - self._wall0
+        sim_time = self.k * self.dt
+        describe = getattr(self.controller, "describe", None)
+        meta = {
+            "scenario": self.scenario.to_dict(),
+            "controller": describe() if callable(describe) else {"controller": type(self.controller).__name__},
+            "seed": self.scenario.seed,
+            "package_version": go1study.__version__,
+            "git_commit": git_commit(),
+            "mujoco_version": mujoco.__version__,
+            "model_mass_kg": go1.total_mass(self.model),
+            "sim_time_s": sim_time,
+            "wall_time_s": wall,
+            "realtime_factor": sim_time / wall if wall > 0 else float("inf"),
+            "failed": self.failed,
+            "failure_time_s": self.failure_time_s,
+            "failure_reason": self.failure_reason,
+        }
+        if self.added_pushes:
+            meta["added_pushes"] = [dataclasses.asdict(p) for p in self.added_pushes]
+        return Trajectory(frame=self._logger.frame(), meta=meta)
+
+
 def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory:
-    """Run one closed-loop trial.
+    """Run one closed-loop trial (a :class:`ClosedLoop` stepped to its end).
 
     Args:
         controller: an object following :class:`go1study.controllers.Controller`.
@@ -288,107 +451,16 @@ def run(controller, scenario: Scenario, *, progress: bool = False) -> Trajectory
         description, the seed, the package version, the git commit, wall and
         simulated time, the real-time factor, and the failure (if any).
     """
-    from go1study.controllers import Controller
-
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {scenario!r}")
-    if not isinstance(controller, Controller):
-        raise TypeError(f"controller must have control_dt_s, reset() and act(); got {controller!r}")
-    dt = scenario.model.timestep_s
-    ctrl_every = _check_multiple("controller.control_dt_s", controller.control_dt_s, dt)
-    log_every = _check_multiple("Scenario.log_dt_s", scenario.log_dt_s, dt)
-    n_steps = int(round(scenario.duration_s / dt))
-
-    model = go1.make_model(scenario.scene, scenario.model)
-    data = mujoco.MjData(model)
-    layout = go1.Layout(model)
-    go1.reset_to_home(model, data)
-    if scenario.init_joint_noise_rad > 0:
-        rng = np.random.default_rng(scenario.seed)
-        data.qpos[layout.joint_qpos] += rng.uniform(-1, 1, len(layout.joint_qpos)) * scenario.init_joint_noise_rad
-        mujoco.mj_forward(model, data)
-    data.ctrl[:] = go1.HOME_JOINTS
-
-    push_windows = [(int(round(p.start_s / dt)), int(round(p.end_s / dt)), np.array(p.force_n))
-                    for p in scenario.pushes]
-    boundaries = sorted({b for s, e, _ in push_windows for b in (s, e)})
-
-    def push_force(k: int) -> np.ndarray:
-        f = np.zeros(3)
-        for s, e, force in push_windows:
-            if s <= k < e:
-                f += force
-        return f
-
-    logger = _Logger(n_steps // log_every + 2)
-    failed, failure_time, reason = False, None, None
-    wall0 = time.perf_counter()
-    controller.reset(model=model, data=data, scenario=scenario)
+    loop = ClosedLoop(controller, scenario)
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=round(scenario.duration_s, 3), unit="sim s", desc=getattr(controller, "name", "run"))
-
-    k, nonfoot = 0, False
-    while True:
-        # mj_step leaves contacts and sensors at the state *before* its last substep; mj_step1
-        # brings them up to date for the current state, and mj_step2 then finishes the same
-        # step, so logging, failure checks and the controller see the present at no extra cost.
-        mujoco.mj_step1(model, data)
-        touching = go1.non_foot_ground_contact(layout, data)
-        nonfoot = touching is not None
-        if nonfoot and not failed:
-            failed, failure_time, reason = True, data.time, f"non-foot ground contact: {touching}"
-        force = push_force(k) if k < n_steps else np.zeros(3)
-        if k >= n_steps or (failed and scenario.stop_on_failure):
-            mujoco.mj_fwdActuation(model, data)
-            logger.log(model, data, layout, force, nonfoot, failed)
-            break
-        if k % ctrl_every == 0:
-            ctrl, problem = _check_action(controller.act(model=model, data=data), model.nu)
-            if problem:
-                failed, failure_time = True, data.time
-                reason = f"controller returned an invalid action: {problem}"
-                break
-            data.ctrl[:] = ctrl
-        data.xfrc_applied[layout.trunk_body, :3] = force
-        if k % log_every == 0:
-            mujoco.mj_fwdActuation(model, data)  # torques of the new targets, as applied from now on
-            logger.log(model, data, layout, force, nonfoot, failed)
-        nxt = min((k // ctrl_every + 1) * ctrl_every, (k // log_every + 1) * log_every, n_steps)
-        nxt = min([nxt] + [b for b in boundaries if b > k])
-        mujoco.mj_step2(model, data)
-        if nxt - k > 1:
-            mujoco.mj_step(model, data, nstep=nxt - k - 1)
-        if bar is not None:
-            bar.update(round((nxt - k) * dt, 6))
-        k = nxt
-        problem = _divergence(data)
-        if problem:
-            # MuJoCo resets the state after a bad position, velocity or acceleration: the trial ends.
-            if not failed:
-                failure_time = k * dt
-            failed, reason = True, f"diverged: {problem}"
-            break
+    while not loop.done:
+        advanced = loop.step()
+        if bar is not None and advanced:
+            bar.update(round(advanced, 6))
     if bar is not None:
         bar.close()
-    wall = time.perf_counter() - wall0
-    sim_time = k * dt
-    describe = getattr(controller, "describe", None)
-    meta = {
-        "scenario": scenario.to_dict(),
-        "controller": describe() if callable(describe) else {"controller": type(controller).__name__},
-        "seed": scenario.seed,
-        "package_version": go1study.__version__,
-        "git_commit": git_commit(),
-        "mujoco_version": mujoco.__version__,
-        "model_mass_kg": go1.total_mass(model),
-        "sim_time_s": sim_time,
-        "wall_time_s": wall,
-        "realtime_factor": sim_time / wall if wall > 0 else float("inf"),
-        "failed": failed,
-        "failure_time_s": failure_time,
-        "failure_reason": reason,
-    }
-    return Trajectory(frame=logger.frame(), meta=meta)
+    return loop.trajectory()

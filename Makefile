@@ -32,7 +32,7 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install "$(TORCH)"
-	$(PY) -m pip install -e '.[tune]'
+	$(PY) -m pip install -e '.[tune,cluster]'
 	touch $@
 
 # The jupytext py:percent files are the source; the .ipynb files are built (and ignored by git).

@@ -29,5 +29,8 @@ dependencies:
       - pytest==9.2.0
       # the [tune] extra
       - optuna==5.1.0
+      # the [cluster] extra
+      - dask==2026.8.0
+      - distributed==2026.8.0
       # the package itself, editable
       - -e .

@@ -61,7 +61,7 @@ def test_makefile_installs_the_pinned_torch_before_the_rest():
     torch_pin = next(r for r in _pyproject()["project"]["dependencies"] if r.startswith("torch=="))
     assert "torch==" in text or "pyproject.toml" in text
     recipe = text[text.index("$(STAMP):"):]
-    assert recipe.index("$(TORCH)") < recipe.index("-e '.[tune]'")
+    assert recipe.index("$(TORCH)") < recipe.index("-e '.[tune,cluster]'")
     assert torch_pin.startswith("torch==2.13.0")
 
 

@@ -216,12 +216,15 @@ def failure_time(t, failed) -> float | None:
     return float(t[idx[0]]) if len(idx) else None
 
 
+#: Each joint kind and the suffix of its columns in a runner frame (``tau_FL_calf`` is a knee).
+_KIND_PART = {"abduction": "hip", "hip": "thigh", "knee": "calf"}
+
+
 def rms_torque_by_joint_kind(frame: pd.DataFrame) -> dict[str, float]:
     """RMS actuator torque (N·m) over the trial for abduction, hip and knee joints (all legs pooled)."""
     _check_frame(frame, ["t"])
-    kinds = {"abduction": "hip", "hip": "thigh", "knee": "calf"}
     out = {}
-    for kind, part in kinds.items():
+    for kind, part in _KIND_PART.items():
         cols = [c for c in frame.columns if c.startswith("tau_") and c.endswith(f"_{part}")]
         if not cols:
             raise ValueError(f"frame has no torque columns for {kind} (tau_*_{part})")
@@ -273,6 +276,51 @@ def trajectory_cost_of_transport(frame: pd.DataFrame, *, mass_kg: float = PAPER_
     dt = float(np.median(np.diff(f["t"].to_numpy())))
     return cost_of_transport(tau, qd, dt, distance_travelled(f["x"], f["y"]), mass_kg=mass_kg,
                              positive_only=positive_only)
+
+
+def cumulative_energy(frame: pd.DataFrame, *, positive_only: bool = True) -> pd.DataFrame:
+    """Actuator energy done so far (J) at each row: ``t``, ``distance_m`` (from the first row) and ``energy_j``.
+
+    Power is Σ_j max(0, τ_j·q̇_j) (or |τ_j·q̇_j|) at each logged sample, held for one log period,
+    as in :func:`mechanical_energy`; its slope against distance is CoT × m g.
+    """
+    _check_frame(frame, ["t", "x", "y"])
+    tau = frame[[c for c in frame.columns if c.startswith("tau_")]].to_numpy()
+    qd = frame[[c for c in frame.columns if c.startswith("dq_")]].to_numpy()
+    if tau.shape[1] == 0 or tau.shape != qd.shape:
+        raise ValueError("frame needs matching tau_* and dq_* columns (a runner Trajectory.frame)")
+    t = frame["t"].to_numpy()
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    power = tau * qd
+    power = np.maximum(power, 0.0) if positive_only else np.abs(power)
+    x, y = frame["x"].to_numpy(), frame["y"].to_numpy()
+    # Energy up to and including each sample, as the metric sums it: sample k covers [t_k, t_k + dt).
+    energy = np.cumsum(power.sum(axis=1)) * dt
+    return pd.DataFrame({"t": t, "distance_m": np.hypot(x - x[0], y - y[0]), "energy_j": energy})
+
+
+
+def joint_usage(frame: pd.DataFrame, *, after_s: float = 0.0) -> dict:
+    """How much each joint kind works, all legs pooled, over ``t >= after_s``.
+
+    ``rms_torque_<kind>_nm`` (RMS actuator torque), ``motion_std_<kind>_rad``
+    (RMS over the legs of each joint angle's standard deviation: the amplitude
+    of its motion, the paper's "amplitude of the control input"), and the knee's
+    share of each, ``knee_torque_share`` and ``knee_motion_share`` (knee / sum of
+    the three kinds; 1/3 is perfectly balanced).
+    """
+    _check_frame(frame, ["t"])
+    f = frame[frame["t"] >= after_s]
+    if len(f) < 2:
+        raise ValueError(f"need at least two rows with t >= after_s={after_s} s, got {len(f)}")
+    out = {f"rms_torque_{k}_nm": v for k, v in rms_torque_by_joint_kind(f).items()}
+    for kind, part in _KIND_PART.items():
+        cols = [c for c in f.columns if c.startswith("q_") and c.endswith(f"_{part}")]
+        out[f"motion_std_{kind}_rad"] = float(np.sqrt(np.mean(f[cols].std(ddof=0).to_numpy() ** 2)))
+    for what, prefix, unit in (("torque", "rms_torque", "nm"), ("motion", "motion_std", "rad")):
+        total = sum(out[f"{prefix}_{k}_{unit}"] for k in _KIND_PART)
+        out[f"knee_{what}_share"] = out[f"{prefix}_knee_{unit}"] / total if total > 0 else np.nan
+    return out
 
 
 def summarize(frame: pd.DataFrame, *, after_s: float = 2.0) -> dict[str, float]:

@@ -5,9 +5,10 @@ Two presets:
 * :func:`paper` — the paper's stated hyperparameters (MlpPolicy, learning rate
   5.9e-4, n_steps 128, clip range 0.2, 1e6 timesteps); every other field is
   stable-baselines3's default, listed explicitly below.
-* :func:`tuned` — what trains a walking, push-robust policy here in minutes on
-  two cores: 16 envs in one process (``DummyVecEnv``), a trot-clock reward,
-  random pushes during training, observation and reward normalization.
+* :func:`tuned` — what trains a walking, push-robust policy here in about 15
+  minutes on two cores: 16 envs split over one worker process per core
+  (:class:`~go1study.vecenv.WorkerVecEnv`), a trot-clock reward, random pushes
+  during training, observation and reward normalization.
 
 A trained policy is a folder: ``model.zip`` (SB3), ``vecnormalize.pkl`` (the
 observation statistics), ``config.json``, ``meta.json`` (seed, timesteps,
@@ -46,23 +47,35 @@ class PPOConfig:
     n_workers: int = 0
     """Worker processes for ``vec_env="workers"``; 0: one per CPU core (at most ``n_envs``)."""
     learning_rate: float = 3e-4
+    """Adam step size, constant over training (so a longer run repeats a shorter one step for step)."""
     n_steps: int = 2048
     """Steps per env per rollout."""
     batch_size: int = 64
+    """Minibatch size of each gradient step."""
     n_epochs: int = 10
+    """Passes over each rollout's samples."""
     gamma: float = 0.99
+    """Discount factor of the return."""
     gae_lambda: float = 0.95
+    """GAE's trade-off between bias and variance (1: Monte Carlo returns, 0: one-step TD)."""
     clip_range: float = 0.2
+    """PPO's clip of the probability ratio, constant over training."""
     ent_coef: float = 0.0
+    """Weight of the entropy bonus in the loss."""
     vf_coef: float = 0.5
+    """Weight of the value-function loss in the loss."""
     max_grad_norm: float = 0.5
+    """Gradients are clipped to this global norm."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of both the policy and the value network."""
     log_std_init: float = 0.0
+    """Initial log standard deviation of the Gaussian policy's actions (in units of the action range)."""
     normalize_obs: bool = True
     """Running observation normalization (saved with the policy)."""
     normalize_reward: bool = False
+    """Scale rewards by a running estimate of the return's spread (training only)."""
     seed: int = 0
+    """Seed of the envs, the network initialization and the minibatch sampling."""
     torch_threads: int = 1
     """Torch CPU threads; 1 leaves the other core to the simulation."""
     env: go1env.EnvConfig = field(default_factory=go1env.EnvConfig)
@@ -101,88 +114,17 @@ def paper() -> PPOConfig:
 
 
 def tuned() -> PPOConfig:
-    """What walks here: 16 envs stepped on every core, larger rollouts and batches, pushes of
-    100-200 N during training, 3.75 million steps, and a reward that pays for staying up, for the
-    last cm/s of speed and for feet that load and unload on the trot schedule.
+    """What walks here: 16 envs stepped on every core, larger rollouts and batches, training pushes
+    of 100-200 N, 3.75 million steps, and a reward that pays for staying up, for the last cm/s of
+    speed and for feet that load and unload on the trot schedule.
 
-    The reward on top of :func:`go1study.env.default_config`'s: an ``alive`` bonus of 1 per step
-    (after the clip at zero, so it still pays while a push is being survived), the narrow velocity
-    kernel ``tracking_fine`` at weight 1, and the foot-load schedule ``contact_schedule`` at weight
-    2 (the MPC's ``contact_schedule`` residual as a reward). Run with its mean action
-    (``data/policies/ppo_tuned/evaluation.json``), through the runner on 5 walks of 20 s and the 20
-    pushes of notebooks 05-06 (150 N x 0.2 s, 5 seeds x 4 directions): no walk falls, vx
-    0.503-0.504 m/s, diagonal pairs together 0.92 / 0.97 of the time (a trot), schedule agreement
-    0.93; no push fails and all 20 meet the push bar. On the same trials for seeds 5-14, which
-    no choice here looked at, 10 of 10 walks and 39 of 40 pushes (one -x push, seed 9, fails).
-
-    The envs run in :class:`go1study.vecenv.WorkerVecEnv` (one process per core, each stepping
-    its share of the 16 envs), which trains the same numbers as one ``DummyVecEnv``, bit for bit,
-    and uses the second core for the simulation (``benchmarks/bench_train.py --vec-env
-    dummy,workers``).
-
-    How long to train: the learning rate and clip range are constant, so a longer run repeats a
-    shorter one step for step, and one run of 5 million steps gave the policies after 3, 3.75, 4.5
-    and 5 million (its 3-million checkpoint is bit-identical to session 5's shipped policy). Mean
-    action, pushes of seeds 0-4 | seeds 5-14:
-
-    =========  ===========  ==================  ===================  ===========
-    steps      walk vx      push fails          push bar             diag. pairs
-    =========  ===========  ==================  ===================  ===========
-    3.0e6      0.531-0.533  2 of 20 | 11 of 40  18 of 20 | 29 of 40  0.91 / 0.87
-    3.75e6     0.503-0.504  0 of 20 | 1 of 40   20 of 20 | 39 of 40  0.92 / 0.97
-    4.5e6      0.542        1 of 20 | 1 of 40   19 of 20 | 39 of 40  0.84 / 0.88
-    5.0e6      0.512-0.514  1 of 20 | 2 of 40   19 of 20 | 38 of 40  0.83 / 0.82
-    =========  ===========  ==================  ===================  ===========
-
-    (No walk fell in any row, 15 seeds each.) Beyond 3 million steps the push failures drop from
-    13 of 60 to 1-3 of 60 and stay there; 3.75 million is the first such checkpoint and the one
-    that fits the 20-minute budget. That it fails none of the bar's 20 pushes is partly the draw:
-    its neighbours fail 1 of those 20. The training seed matters more than the length: this
-    preset with seed 1 (3.75 million steps) walks 15 of 15 at 0.459-0.467 m/s with diagonal pairs
-    0.81 / 0.76, but fails 4 of the bar's 20 pushes (1 -x, 3 -y), meets the bar in 16, and fails
-    10 of the 40 of seeds 5-14. The shipped policy is seed 0.
-
-    Trained alone from scratch on this 2-core machine, ``python -m go1study.rl train --preset
-    tuned`` took 912 s of training (4,114 steps/s; 15 min 18 s for the whole command) and gave
-    the 3.75-million checkpoint of the ``DummyVecEnv`` run above, weights, normalization and
-    learning curve, bit for bit.
-
-    Every reward and push setting tried before, one 3e6-step training run each (seed 0 unless
-    noted), evaluated on the 5 walks and the 20 pushes of seeds 0-4:
-
-    ==============================================  ======  =====  ===========  =====  ===  ===========
-    reward and training pushes                      action  walks  walk vx      fails  bar  diag. pairs
-    ==============================================  ======  =====  ===========  =====  ===  ===========
-    session 2's preset: pushes 0-200 N              sample  5/5    0.480-0.502  6      12   0.61 / 0.65
-    the same                                        mean    5/5    0.491-0.500  13
-    alive 1, pushes 100-200 N                       mean    5/5    0.43-0.44    0      11   0.82 / 0.70
-    the same, seed 1                                mean    0/5    (falls within 3.3-5.1 s)
-    the same, velocity tracking weight 3            sample  5/5    0.445-0.465  3      17   0.53 / 0.48
-    the same, ``log_std_init`` -1.5                 sample                      9
-    alive 1, 100-200 N, tracking_fine 1             sample  5/5    0.464-0.492  3      16   0.48 / 0.51
-    the same, seed 1                                sample  4/5    0.456-0.487  5      10   0.50 / 0.53
-    the same, seed 2                                sample  4/5    0.455-0.479  5      15   0.44 / 0.53
-    the same, gait weight 1.5                       sample  5/5    0.475-0.507  3      14   0.39 / 0.49
-    alive 1, 100-200 N, tracking_fine 0.5           sample  5/5    0.451-0.471  1      13   0.59 / 0.41
-    the same, seed 1                                sample  5/5    0.424-0.468  4      12   0.46 / 0.39
-    the same, seed 2                                sample  4/5    0.459-0.497  8      8    0.62 / 0.46
-    tracking_fine 1, contact_schedule 1             sample  3/5    0.440-0.490  7      10   0.66 / 0.58
-    the same                                        mean    5/5    0.437-0.450  3      8    0.84 / 0.74
-    tracking_fine 1, contact_schedule 2 (this)      sample  4/5    0.479-0.501  4      14   0.72 / 0.75
-    the same (this preset at 3e6 steps)             mean    5/5    0.531-0.533  2      18   0.91 / 0.87
-    the same, seed 1                                sample  5/5    0.444-0.464  8      6    0.70 / 0.64
-    the same, seed 1                                mean    5/5    0.514-0.517  7      13   0.83 / 0.75
-    ==============================================  ======  =====  ===========  =====  ===  ===========
-
-    (action: the policy's mean or actions sampled from its Gaussian; walks: 20 s walks without a
-    fall, of 5; fails and bar: of the 20 push trials; diagonal pairs: how often FL-RR and FR-RL
-    are both down or both up, a trot's signature, mean of the walks.) With ``log_std_init`` -1.5
-    the mean action stalled (0.04-0.20 m/s) in 3 of 5 walks. A push curriculum ramping to 300 N
-    (``PushConfig.ramp_steps``) failed 9 of 20; a tracking kernel of width 0.1 instead of 0.25
-    stood still. The narrow kernel wins back the speed the alive bonus costs but loses the
-    trot; the foot-load schedule gives it back. The training seed moves the failures by as much
-    as the settings do: seed 1 of this preset trots and walks as well, but fails 7 of the 20
-    pushes where seed 0 fails 2 (both at 3e6 steps).
+    On top of :func:`go1study.env.default_config`'s reward: an ``alive`` bonus of 1 per step, the
+    narrow velocity kernel ``tracking_fine`` at weight 1 and the foot-load schedule
+    ``contact_schedule`` at weight 2 (the MPC's ``contact_schedule`` residual as a reward). The envs
+    run in :class:`go1study.vecenv.WorkerVecEnv`, which trains the same numbers as one
+    ``DummyVecEnv`` and uses every core; ``python -m go1study.rl train --preset tuned`` takes about
+    15 minutes on 2 cores. The variants tried (reward, pushes, length, seed):
+    ``data/ablations/ppo_recipe.csv``.
     """
     env = go1env.default_config()
     reward = dataclasses.replace(env.reward, alive=1.0, tracking_fine=1.0, contact_schedule=2.0)
@@ -351,6 +293,36 @@ def load_config(policy_dir: str | Path) -> PPOConfig:
     return PPOConfig(**d)
 
 
+#: The files of a policy folder, by role: what :func:`train` writes and :class:`PPOController` reads.
+POLICY_FILES = {"weights": "model.zip", "normalization": "vecnormalize.pkl", "config": "config.json",
+                "meta": "meta.json", "curve": "learning_curve.csv", "evaluation": "evaluation.json"}
+#: The roles whose files decide a loaded policy's actions (``evaluation.json`` picks mean or sampled actions).
+POLICY_BEHAVIOUR_FILES = ("weights", "normalization", "config", "evaluation")
+
+
+def default_policy_dir() -> Path:
+    """The shipped policy folder, ``data/policies/ppo_tuned``."""
+    from go1study.paths import POLICY_DIR
+
+    return POLICY_DIR / "ppo_tuned"
+
+
+def policy_fingerprint(policy_dir: str | Path | None = None) -> str:
+    """A hash of the files that decide a policy's actions; the folder's path when it has no weights."""
+    import hashlib
+
+    policy_dir = Path(policy_dir) if policy_dir is not None else default_policy_dir()
+    files = [policy_dir / POLICY_FILES[role] for role in POLICY_BEHAVIOUR_FILES]
+    if not files[0].is_file():
+        return str(policy_dir)
+    h = hashlib.sha256()
+    for f in files:
+        if f.is_file():
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 # --------------------------------------------------------------------------------------
 # The runner adapter
 # --------------------------------------------------------------------------------------
@@ -359,7 +331,7 @@ class PPOController:
 
     The observation is built by the env's own :class:`~go1study.env.Observer`
     from the runner's simulation, normalized with the saved statistics, and the
-    deterministic (mean) action is applied as joint targets, exactly as in the env.
+    action is applied as joint targets, exactly as in the env.
 
     Actions are either the policy's mean (``deterministic=True``) or drawn from
     its Gaussian, ``mean + std * noise``, with the noise seeded by the
@@ -392,6 +364,12 @@ class PPOController:
         self.model = PPO.load(str(policy_dir / "model.zip"), device="cpu")
         self.obs_mean = self.obs_var = None
         norm = policy_dir / "vecnormalize.pkl"
+        if self.config.normalize_obs and not norm.is_file():
+            raise FileNotFoundError(
+                f"{norm} is missing, but {policy_dir / 'config.json'} says the policy was trained with "
+                f"observation normalization (normalize_obs=true): without those statistics it would act on "
+                f"unnormalized observations. Restore vecnormalize.pkl from the training run, or retrain the "
+                f"folder with `python -m go1study.rl train --preset tuned --out {policy_dir}`")
         if norm.is_file():
             with open(norm, "rb") as fh:
                 vn = pickle.load(fh)

@@ -30,7 +30,7 @@ def cache(tmp_path, monkeypatch):
 
 @pytest.fixture
 def counted_run(monkeypatch):
-    """Replace the runner inside experiments by the real one plus a call counter."""
+    """Replace the runner inside the trial cache by the real one plus a call counter."""
     calls = []
     real = runner.run
 
@@ -38,7 +38,7 @@ def counted_run(monkeypatch):
         calls.append(scenario)
         return real(controller, scenario, **kw)
 
-    monkeypatch.setattr(ex, "run", run)
+    monkeypatch.setattr(ex.trials, "run", run)
     return calls
 
 
@@ -88,7 +88,7 @@ def test_label_and_threads_do_not_change_the_key_but_the_planner_does():
 def test_key_changes_with_the_simulation_code(monkeypatch):
     sc = _short()
     before = ex.trial_key(ex.stand(), sc)
-    monkeypatch.setattr(ex, "code_fingerprint", lambda kind: "edited")
+    monkeypatch.setattr(ex.trials, "code_fingerprint", lambda kind: "edited")
     assert ex.trial_key(ex.stand(), sc) != before
 
 
@@ -97,6 +97,33 @@ def test_code_fingerprint_covers_each_kind():
     assert len(set(prints.values())) == len(prints)
     with pytest.raises(ValueError, match="kind"):
         ex.code_fingerprint("dqn")
+
+
+@pytest.mark.parametrize("kind", list(TINY))
+def test_trial_code_lists_every_file_a_trial_runs(cache, monkeypatch, kind):
+    import sys
+    from pathlib import Path
+
+    import go1study
+
+    pkg = Path(go1study.__file__).parent
+    monkeypatch.setattr(ex.specs, "_CONTROLLERS", {})  # build the controller afresh, inside the trace
+    sc = ex.push_scenario(0, "+y", force_n=50.0, duration_s=0.0, earliest_s=0.1, spread_s=0.0, after_push_s=0.1)
+    called = set()
+
+    def profile(frame, event, arg):
+        if event == "call" and frame.f_code.co_filename.startswith(str(pkg)):
+            called.add(Path(frame.f_code.co_filename).relative_to(pkg).as_posix())
+
+    sys.setprofile(profile)
+    try:
+        runner.run(ex.make_controller(TINY[kind]), sc)
+    finally:
+        sys.setprofile(None)
+    assert {"runner.py", "model.py", "experiments/specs.py"} <= called  # the trace sees the trial
+    listed = set(ex.TRIAL_CODE["common"] + ex.TRIAL_CODE[kind])
+    assert called <= listed, f"TRIAL_CODE[{kind!r}] misses {sorted(called - listed)}"
+    assert all((pkg / name).is_file() for names in ex.TRIAL_CODE.values() for name in names)
 
 
 def test_interrupted_sweep_keeps_finished_trials_and_resumes(cache, monkeypatch):
@@ -110,7 +137,7 @@ def test_interrupted_sweep_keeps_finished_trials_and_resumes(cache, monkeypatch)
         calls.append(scenario.seed)
         return real(controller, scenario, **kw)
 
-    monkeypatch.setattr(ex, "run", interrupted)
+    monkeypatch.setattr(ex.trials, "run", interrupted)
     with pytest.raises(KeyboardInterrupt):
         ex.sweep([ex.stand()], scenarios, progress=False)
     assert calls == [0, 1]
@@ -118,7 +145,7 @@ def test_interrupted_sweep_keeps_finished_trials_and_resumes(cache, monkeypatch)
     assert len(finished) == 2
 
     resumed = []
-    monkeypatch.setattr(ex, "run", lambda c, s, **kw: resumed.append(s.seed) or real(c, s, **kw))
+    monkeypatch.setattr(ex.trials, "run", lambda c, s, **kw: resumed.append(s.seed) or real(c, s, **kw))
     table = ex.sweep([ex.stand()], scenarios, progress=False, summarize=lambda traj: {})
     assert resumed == [2, 3]
     assert list(table["seed"]) == [0, 1, 2, 3] and list(table["controller"]) == ["stand"] * 4
@@ -314,7 +341,7 @@ def test_joint_usage_of_a_knee_only_gait():
             active = part == "calf"
             frame[f"tau_{leg}_{part}"] = 2.0 * np.sin(6 * t) if active else 0.0
             frame[f"q_{leg}_{part}"] = np.sin(6 * t) if active else 0.3
-    out = ex.joint_usage(frame)
+    out = metrics.joint_usage(frame)
     assert out["knee_torque_share"] == pytest.approx(1.0) and out["knee_motion_share"] == pytest.approx(1.0)
     assert out["rms_torque_hip_nm"] == 0.0 and out["motion_std_abduction_rad"] == pytest.approx(0.0, abs=1e-12)
 
@@ -359,7 +386,7 @@ def threshold_robot(monkeypatch):
         frame = pd.DataFrame({"t": t})
         return _fake_traj(frame, push=push, failure_time=push.start_s + 0.3 if falls else None)
 
-    monkeypatch.setattr(ex, "run_cached", fake)
+    monkeypatch.setattr(ex.trials, "run_cached", fake)
     return state
 
 
@@ -553,11 +580,11 @@ def test_monotonicity_violations():
 def test_cumulative_energy_ends_at_the_metric_energy():
     t = np.arange(0, 2.0, 0.02)
     frame = pd.DataFrame({"t": t, "x": 0.5 * t, "y": 0.0, "tau_FL_calf": 2.0, "dq_FL_calf": np.where(t < 1, 3.0, -3.0)})
-    energy = ex.cumulative_energy(frame)
+    energy = metrics.cumulative_energy(frame)
     expected = metrics.mechanical_energy(frame[["tau_FL_calf"]], frame[["dq_FL_calf"]], 0.02)
     assert energy["energy_j"].iloc[-1] == pytest.approx(expected) and energy["distance_m"].iloc[-1] == pytest.approx(
         0.5 * t[-1])
-    assert ex.cumulative_energy(frame, positive_only=False)["energy_j"].iloc[-1] == pytest.approx(2 * expected)
+    assert metrics.cumulative_energy(frame, positive_only=False)["energy_j"].iloc[-1] == pytest.approx(2 * expected)
 
 
 def test_recovery_definitions_are_the_docstring_verbatim():

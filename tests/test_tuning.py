@@ -118,7 +118,7 @@ def test_planner_sweep_columns_and_cache(tmp_path, monkeypatch):
     def no_run(*args, **kwargs):
         raise AssertionError("runner.run called for a cached trial")
 
-    monkeypatch.setattr(experiments, "run", no_run)
+    monkeypatch.setattr(experiments.trials, "run", no_run)
     again = tuning.sweep_planner(TINY_PLANNER, GRID, seeds=[0], duration_s=0.2, root=tmp_path, progress=False)
     pd.testing.assert_frame_equal(df, again, check_dtype=False)
 

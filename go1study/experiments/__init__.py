@@ -1,0 +1,91 @@
+"""The paper's experiments as thin compositions: a controller, a scenario, the runner, the metrics.
+
+Notebooks 04 to 11 are built from this package, one module per concern:
+
+* :mod:`~go1study.experiments.specs`: :class:`ControllerSpec` (serializable, so trials can be cached
+  by it), :func:`ppo`, :func:`mpc`, :func:`stand`, :func:`study_planner`;
+* :mod:`~go1study.experiments.scenarios`: :func:`walk_scenario`, :func:`push_scenario` (a push at a
+  seed-dependent time, the same for every controller);
+* :mod:`~go1study.experiments.trials`: :func:`run_cached` and :func:`sweep`, every trial cached on
+  disk by a hash of what decides it (:data:`TRIAL_CODE`);
+* :mod:`~go1study.experiments.summaries`: one dict of numbers per trial (:func:`walk_summary`,
+  :func:`push_summary`, :func:`cot_summary`, :func:`recovery_summary`);
+* :mod:`~go1study.experiments.pushes` (:func:`push_study`) and :mod:`~go1study.experiments.maxpush`
+  (:func:`max_push_force`, :func:`first_failing_push`);
+* :mod:`~go1study.experiments.figures`: tidy time series, the push figure, videos;
+* :mod:`~go1study.experiments.results`: results tables with their provenance records;
+  :mod:`~go1study.experiments.tables`: mean ± std per group;
+* :mod:`~go1study.experiments.claims`: :data:`PAPER`, :data:`CLAIMS` and :func:`claims_table`.
+
+Every public name is re-exported here: ``experiments.run_cached(...)``.
+"""
+
+from go1study.experiments.specs import (
+    CONTROLLER_KINDS,
+    FAST_PLANNER_OVERRIDES,
+    ControllerSpec,
+    fast_planner,
+    make_controller,
+    mpc,
+    ppo,
+    stand,
+    study_controllers,
+    study_planner,
+)
+from go1study.experiments.scenarios import (
+    STUDY_LOG_DT_S,
+    push_direction,
+    push_scenario,
+    push_time,
+    trial_push,
+    walk_scenario,
+)
+from go1study.experiments.summaries import (
+    PUSH_RESPONSE,
+    cot_summary,
+    joint_usage_summary,
+    push_definitions,
+    push_summary,
+    recovery_definitions,
+    recovery_summary,
+    walk_summary,
+)
+from go1study.experiments.trials import (
+    TRIAL_CODE,
+    code_fingerprint,
+    progress_bar,
+    run_cached,
+    sweep,
+    trial_key,
+    trial_row,
+    trials_dir,
+)
+from go1study.experiments.figures import (
+    PALETTE,
+    palette,
+    plot_push_response,
+    push_aligned,
+    timeseries,
+    trajectory_model,
+    video,
+)
+from go1study.experiments.results import (
+    RESULT_TABLES,
+    load_results,
+    read_results,
+    read_results_record,
+    results_dir,
+    results_path,
+    write_results,
+)
+from go1study.experiments.tables import fmt_mean_std, mean_std, rl_minus_mpc, summary_table
+from go1study.experiments.pushes import PushStudy, push_study, push_table, push_videos
+from go1study.experiments.maxpush import (
+    first_failing_push,
+    max_push_force,
+    max_push_sweep,
+    monotonicity_violations,
+)
+from go1study.experiments.claims import CLAIMS, PAPER, Claim, claims_table, evaluate_claim
+from go1study.metrics import cumulative_energy, joint_usage
+from go1study.runner import PUSH_DIRECTIONS, Push, Scenario, Trajectory, push_along

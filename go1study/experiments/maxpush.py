@@ -1,0 +1,134 @@
+"""The largest push survived: bisection on the force, and the first failing push of a ladder."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from go1study._validate import check_choice, check_int, check_positive, check_real
+from go1study.experiments import trials
+from go1study.experiments.scenarios import push_scenario
+from go1study.experiments.specs import ControllerSpec
+from go1study.runner import PUSH_DIRECTIONS, Scenario, Trajectory
+
+def _survived_push(traj: Trajectory, start_s: float) -> tuple[bool, bool]:
+    """(survived, failed before the push)."""
+    t_fail = traj.failure_time_s
+    if not traj.failed or t_fail is None:
+        return True, False
+    return (False, False) if t_fail >= start_s else (False, True)
+
+
+def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n: float = 0.0, hi_n: float = 1200.0,
+                   tol_n: float = 10.0, duration_push_s: float = 0.2, earliest_s: float = 4.0,
+                   spread_s: float = 2.0, after_push_s: float = 2.5, max_probes: int = 30) -> dict:
+    """Largest push (N) along ``direction`` the controller survives, by bisection on the force.
+
+    A trial survives when no failure (a non-foot geom touching the ground)
+    happens from the push start to the trial's end, ``after_push_s`` after the
+    push. Bisection assumes failure is monotone in the force; the result keeps
+    every probe so the assumption can be checked.
+
+    Returns:
+        ``direction``, ``seed``, ``max_force_n`` (largest force survived; NaN when
+        even ``lo_n`` fails, ``hi_n`` when ``hi_n`` is survived), ``min_failed_force_n``
+        (smallest force that failed; NaN if none), ``n_probes``, ``failed_before_push``
+        (the walk failed before any push: no answer), and ``probes`` (one dict per trial).
+    """
+    check_choice("direction", direction, PUSH_DIRECTIONS)
+    check_real("lo_n", lo_n, min_value=0.0)
+    check_real("hi_n", hi_n, min_value=lo_n, strict_min=True)
+    check_positive("tol_n", tol_n)
+    check_int("max_probes", max_probes, min_value=2)
+    probes: list[dict] = []
+
+    def survives(force: float) -> bool:
+        sc = push_scenario(seed, direction, force_n=force, duration_push_s=duration_push_s, duration_s=0.0,
+                           earliest_s=earliest_s, spread_s=spread_s, after_push_s=after_push_s)
+        traj = trials.run_cached(spec, sc)
+        ok, pre = _survived_push(traj, sc.pushes[0].start_s)
+        probes.append({"force_n": float(force), "survived": ok, "failed_before_push": pre,
+                       "failure_time_s": traj.failure_time_s, "push_start_s": sc.pushes[0].start_s})
+        return ok
+
+    def result(max_force):
+        failed = [p["force_n"] for p in probes if not p["survived"]]
+        return {"direction": direction, "seed": seed, "max_force_n": max_force,
+                "min_failed_force_n": min(failed) if failed else np.nan, "n_probes": len(probes),
+                "failed_before_push": any(p["failed_before_push"] for p in probes), "probes": probes}
+
+    if not survives(lo_n):
+        return result(np.nan)
+    if survives(hi_n):
+        return result(float(hi_n))
+    lo, hi = float(lo_n), float(hi_n)
+    while hi - lo > tol_n and len(probes) < max_probes:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if survives(mid) else (lo, mid)
+    return result(lo)
+
+
+def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], seeds: Iterable[int], *,
+                   progress: bool = True, **kwargs) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """:func:`max_push_force` for every controller, direction and seed.
+
+    Returns:
+        ``(results, probes)``: one row per (controller, direction, seed), and one row per probe trial.
+    """
+    jobs = [(s, d, seed) for s in specs for d in directions for seed in seeds]
+    it = trials.progress_bar(jobs, desc="bisections", unit="search") if progress else jobs
+    rows, probe_rows = [], []
+    for spec, d, seed in it:
+        r = max_push_force(spec, d, seed=seed, **kwargs)
+        probes = r.pop("probes")
+        rows.append({"controller": spec.label, **r})
+        probe_rows += [{"controller": spec.label, "direction": d, "seed": seed, "probe": i, **p}
+                       for i, p in enumerate(probes)]
+    return pd.DataFrame(rows), pd.DataFrame(probe_rows)
+
+
+def monotonicity_violations(probes: pd.DataFrame) -> pd.DataFrame:
+    """Searches whose probes contradict bisection's assumption: a force survived above one that failed.
+
+    Args:
+        probes: the probe table of :func:`max_push_sweep`.
+
+    Returns:
+        One row per offending (controller, direction, seed): the smallest failed force and the largest
+        survived one above it. Empty when every search was monotone.
+    """
+    rows = []
+    for (ctrl, d, seed), g in probes.groupby(["controller", "direction", "seed"], sort=False):
+        failed = g.loc[~g["survived"].astype(bool), "force_n"]
+        if failed.empty:
+            continue
+        above = g.loc[g["survived"].astype(bool) & (g["force_n"] > failed.min()), "force_n"]
+        if not above.empty:
+            rows.append({"controller": ctrl, "direction": d, "seed": seed, "failed_at_n": float(failed.min()),
+                         "survived_at_n": float(above.max())})
+    return pd.DataFrame(rows, columns=["controller", "direction", "seed", "failed_at_n", "survived_at_n"])
+
+
+def first_failing_push(spec: ControllerSpec, direction: str, forces_n: Sequence[float], *, seed: int = 0,
+                       **scenario_kwargs) -> tuple[Scenario, Trajectory]:
+    """Push with each force in turn (ascending) until the robot fails after the push.
+
+    Returns the first failing (scenario, trajectory), or the last one tried when none
+    fails. ``scenario_kwargs`` go to :func:`push_scenario` (e.g. ``after_push_s``
+    to watch the recovery for longer).
+    """
+    check_choice("direction", direction, PUSH_DIRECTIONS)
+    forces = sorted(float(check_real("forces_n[]", f, min_value=0.0)) for f in forces_n)
+    if not forces:
+        raise ValueError("forces_n must hold at least one force (N)")
+    for force in forces:
+        sc = push_scenario(seed, direction, force_n=force, **scenario_kwargs)
+        traj = trials.run_cached(spec, sc)
+        ok, _ = _survived_push(traj, sc.pushes[0].start_s)
+        if not ok:
+            break
+    return sc, traj
+
+

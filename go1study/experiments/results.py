@@ -1,0 +1,94 @@
+"""Results tables: full runs write ``data/results/<name>.csv`` (committed) with a ``.meta.json``
+record; fast runs write under the fast cache, so they never overwrite shipped results."""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from collections.abc import Iterable
+from pathlib import Path
+
+import mujoco
+import pandas as pd
+
+import go1study
+from go1study import fastmode
+from go1study.io import atomic_write_csv, atomic_write_text, config_to_dict
+from go1study.paths import RESULTS_DIR, cache_dir
+from go1study.runner import git_commit
+
+#: Each results table and the notebook that writes it.
+RESULT_TABLES = {
+    "standardized_task": "04_standardized_task",
+    "push_x": "05_push_x",
+    "push_y": "06_push_y",
+    "max_push": "07_max_push",
+    "max_push_probes": "07_max_push",
+    "cost_of_transport": "08_cost_of_transport",
+    "terrain": "09_terrain",
+    "failure_recovery": "10_failure_recovery",
+    "joint_usage": "10_failure_recovery",
+    "claims": "11_results",
+}
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
+
+
+def results_dir() -> Path:
+    """Where results tables go: ``data/results`` in full mode (committed), ``<fast cache>/results`` in fast mode."""
+    return cache_dir() / "results" if fastmode.is_fast() else RESULTS_DIR
+
+
+def results_path(name: str) -> Path:
+    """The CSV path of results table ``name`` (see :func:`results_dir`)."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"results table name must be lower-case letters, digits and '_', got {name!r}")
+    return results_dir() / f"{name}.csv"
+
+
+def write_results(name: str, frame: pd.DataFrame, *, config: dict | None = None) -> Path:
+    """Write a tidy per-trial table atomically, with a ``<name>.meta.json`` record beside it.
+
+    The record holds the settings (``config``), the package and MuJoCo versions,
+    the git commit, fast mode, the row count and the time of writing.
+    """
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(f"frame must be a pandas DataFrame, got {type(frame).__name__}")
+    path = results_path(name)
+    meta = {"table": name, "notebook": RESULT_TABLES.get(name), "rows": len(frame), "columns": list(frame.columns),
+            "fast_mode": fastmode.is_fast(), "package_version": go1study.__version__,
+            "mujoco_version": mujoco.__version__, "git_commit": git_commit(),
+            "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "config": config_to_dict(config or {})}
+    atomic_write_csv(path, frame)
+    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+    return path
+
+
+def read_results(name: str) -> pd.DataFrame:
+    """Read results table ``name``; a missing one says which notebook makes it."""
+    path = results_path(name)
+    if not path.is_file():
+        nb = RESULT_TABLES.get(name, "the notebook that writes it")
+        mode = "GO1STUDY_FAST=1 " if fastmode.is_fast() else ""
+        raise FileNotFoundError(f"no results table {name!r} at {path}; run notebooks/{nb}.py first "
+                                f"({mode}jupyter-execute, or `make study{' FAST=1' if mode else ''}`)")
+    return pd.read_csv(path)
+
+
+def read_results_record(name: str) -> dict | None:
+    """The ``<name>.meta.json`` record written beside a results table (None when there is none)."""
+    path = results_path(name).with_suffix(".meta.json")
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def load_results(names: Iterable[str] | None = None) -> dict[str, pd.DataFrame | None]:
+    """Every results table that exists (None for those not made yet)."""
+    out = {}
+    for name in names or [n for n in RESULT_TABLES if n != "claims"]:
+        try:
+            out[name] = read_results(name)
+        except FileNotFoundError:
+            out[name] = None
+    return out
+
+

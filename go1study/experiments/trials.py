@@ -1,0 +1,171 @@
+"""Cached trials and sweeps.
+
+Every trial is cached on disk by a hash of (controller spec, scenario, the source of the code that
+simulates it, MuJoCo's version): a rerun skips what is done, an interrupted sweep resumes where it
+stopped, and each result is written atomically. A trial folder holds ``trajectory.csv.gz`` (the
+runner's tidy frame) and ``meta.json`` (config, seed, versions, failure), written last.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import mujoco
+import pandas as pd
+
+import go1study
+from go1study._validate import check_choice
+from go1study.experiments.specs import CONTROLLER_KINDS, ControllerSpec, make_controller
+from go1study.experiments.summaries import walk_summary
+from go1study.io import atomic_write_text, config_hash, config_to_dict
+from go1study.paths import cache_dir
+from go1study.runner import Scenario, Trajectory, run
+
+#: The modules (paths under ``go1study/``) whose source decides a trial's outcome, per controller kind:
+#: a change to any of them makes the cached trials of that kind stale (they are rerun, never silently
+#: reused). A test traces every function a trial of each kind calls and checks that its file is listed.
+TRIAL_CODE = {
+    "common": ("runner.py", "model.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
+    "mpc": ("planner.py", "costs.py", "gait.py"),
+    "ppo": ("rl.py", "env.py", "gait.py"),
+    "stand": (),
+}
+
+
+@functools.cache
+def _source_hash(kind: str, mtimes: tuple) -> str:
+    h = hashlib.sha256(mujoco.__version__.encode())
+    for name in TRIAL_CODE["common"] + TRIAL_CODE[kind]:
+        h.update(name.encode())
+        h.update((Path(go1study.__file__).parent / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def code_fingerprint(kind: str) -> str:
+    """A hash of MuJoCo's version and the source of :data:`TRIAL_CODE` for controller ``kind``."""
+    check_choice("kind", kind, CONTROLLER_KINDS)
+    pkg = Path(go1study.__file__).parent
+    mtimes = tuple(os.stat(pkg / n).st_mtime_ns for n in TRIAL_CODE["common"] + TRIAL_CODE[kind])
+    return _source_hash(kind, mtimes)
+
+
+def trial_key(spec: ControllerSpec, scenario: Scenario) -> str:
+    """The cache key of one trial: a hash of the controller, the scenario and the code that runs them."""
+    return config_hash({"controller": spec.cache_key(), "scenario": scenario.to_dict(),
+                        "code": code_fingerprint(spec.kind)})
+
+
+def trials_dir() -> Path:
+    """Where cached trials live: ``<cache>/trials`` (separate for fast and full mode)."""
+    return cache_dir() / "trials"
+
+
+_BOOL_COLUMNS = ("nonfoot_contact", "failed")
+
+
+def _read_trajectory(folder: Path, label: str) -> Trajectory:
+    frame = pd.read_csv(folder / "trajectory.csv.gz")
+    for col in [c for c in frame.columns if c.startswith("contact_")] + list(_BOOL_COLUMNS):
+        frame[col] = frame[col].astype(bool)
+    meta = json.loads((folder / "meta.json").read_text())
+    meta["label"] = label
+    return Trajectory(frame=frame, meta=meta)
+
+
+def _atomic_write_gzip_csv(path: Path, frame: pd.DataFrame) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        frame.to_csv(tmp, index=False, compression="gzip")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run_cached(spec: ControllerSpec, scenario: Scenario, *, root: Path | None = None,
+               progress: bool = False) -> Trajectory:
+    """Run one trial, or load it from the cache when the same spec and scenario ran before.
+
+    Args:
+        spec: the controller.
+        scenario: the trial.
+        root: the cache folder (default :func:`trials_dir`).
+        progress: a tqdm bar over simulated time while the trial runs.
+
+    Returns:
+        The :class:`~go1study.runner.Trajectory`; ``meta`` gains ``label`` (the spec's label),
+        ``trial_key`` and ``cached`` (whether it came from the cache).
+    """
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec (experiments.ppo() or experiments.mpc()), got {spec!r}")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a go1study.runner.Scenario, got {scenario!r}")
+    key = trial_key(spec, scenario)
+    folder = Path(root or trials_dir()) / key
+    if (folder / "trajectory.csv.gz").is_file() and (folder / "meta.json").is_file():
+        traj = _read_trajectory(folder, spec.label)
+        traj.meta["cached"] = True
+        return traj
+    traj = run(make_controller(spec), scenario, progress=progress)
+    traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
+    folder.mkdir(parents=True, exist_ok=True)
+    _atomic_write_gzip_csv(folder / "trajectory.csv.gz", traj.frame)
+    # meta.json is written last: its presence marks a finished trial.
+    atomic_write_text(folder / "meta.json", json.dumps(traj.meta, indent=2, default=str))
+    traj.meta["cached"] = False
+    return traj
+
+
+
+def progress_bar(items, **kw):
+    """A tqdm bar (the notebook widget where ipywidgets exists, text otherwise, without a warning)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from tqdm.auto import tqdm
+
+        return tqdm(items, **kw)
+
+
+def trial_row(spec: ControllerSpec, scenario: Scenario, traj: Trajectory) -> dict:
+    """The columns every per-trial table starts with: who, what, and how it went."""
+    return {"controller": spec.label, "seed": scenario.seed, "scene": scenario.scene.name,
+            "duration_s": scenario.duration_s, "failed": traj.failed, "failure_time_s": traj.failure_time_s,
+            "failure_reason": traj.failure_reason, "realtime_factor": traj.meta["realtime_factor"],
+            "trial_key": trial_key(spec, scenario)}
+
+
+def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, progress: bool = True,
+          summarize: Callable[[Trajectory], dict] | None = None,
+          keep: list | None = None) -> pd.DataFrame:
+    """Run every (controller, scenario) pair (cached) and return one summary row per trial.
+
+    Args:
+        specs: the controllers.
+        scenarios: the trials, run for every controller.
+        progress: a tqdm bar over trials.
+        summarize: ``traj -> dict`` of numbers (default :func:`~go1study.experiments.summaries.walk_summary`).
+        keep: a list that receives every :class:`~go1study.runner.Trajectory`, for plots.
+            Trajectories are not kept otherwise (a long sweep would hold them all).
+    """
+    specs, scenarios = list(specs), list(scenarios)
+    pairs = [(s, sc) for s in specs for sc in scenarios]
+    it = progress_bar(pairs, desc="trials", unit="trial") if progress else pairs
+    rows = []
+    for spec, sc in it:
+        traj = run_cached(spec, sc)
+        row = trial_row(spec, sc, traj)
+        row.update((summarize or walk_summary)(traj))
+        rows.append(row)
+        if keep is not None:
+            keep.append(traj)
+    return pd.DataFrame(rows)
+

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+import shutil
 import subprocess
 import sys
 
@@ -79,6 +80,19 @@ def test_ppo_controller_rejects_another_timestep(tiny_policy):
 def test_missing_policy_says_how_to_make_one(tmp_path):
     with pytest.raises(FileNotFoundError, match="python -m go1study.rl train"):
         rl.PPOController(tmp_path / "nothing")
+
+
+def test_a_folder_trained_with_normalization_needs_its_statistics(tiny_policy, tmp_path):
+    folder = tmp_path / "no_norm"
+    shutil.copytree(tiny_policy, folder)
+    (folder / "vecnormalize.pkl").unlink()
+    with pytest.raises(FileNotFoundError, match=r"no_norm/vecnormalize\.pkl is missing.*normalize_obs"
+                                                r".*python -m go1study.rl train --preset tuned --out"):
+        rl.PPOController(folder)
+    # Trained without observation normalization, the folder needs no statistics to act.
+    cfg = json.loads((folder / "config.json").read_text())
+    (folder / "config.json").write_text(json.dumps({**cfg, "normalize_obs": False, "normalize_reward": False}))
+    assert rl.PPOController(folder).obs_mean is None
 
 
 def test_the_shipped_policy_loads_and_acts():

@@ -179,6 +179,19 @@ def _lateral(b: RolloutBatch) -> np.ndarray:
     return b.sensor("com_pos")[..., 1:2] - b.params.lateral_target_m
 
 
+def _foot_placement(b: RolloutBatch) -> np.ndarray:
+    # Each foot's horizontal offset from the trunk in the trunk's heading frame, minus where it
+    # stands at the home pose (under its hip): legs that trail behind or splay tip the trunk.
+    feet = b.feet_pos()[..., :2]
+    d = feet - b.qpos[..., None, :2]
+    x = b.sensor("trunk_xaxis")[..., :2]
+    norm = np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2) + 1e-9
+    c, s = (x[..., 0] / norm)[..., None], (x[..., 1] / norm)[..., None]
+    off = b.layout.hip_offsets_xy
+    return np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0], -s * d[..., 0] + c * d[..., 1] - off[:, 1]],
+                          axis=-1)
+
+
 def _knee_clearance(b: RolloutBatch) -> np.ndarray:
     # Zero while every knee is at least knee_clearance_m above the lowest foot, growing as it
     # drops below: knee and shank strikes are the usual way a sampled plan falls.
@@ -211,6 +224,8 @@ RESIDUALS = {
                                         "minus the goal (2, m/s): the authors' term"),
     "heading": (_heading, "trunk x-axis minus world x, horizontal (2)"),
     "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
+    "foot_placement": (_foot_placement, "each foot's horizontal offset from the trunk, heading frame, minus its "
+                                        "home offset under the hip (8, m)"),
     "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
     "shin_clearance": (_shin_clearance, "how far each lower shank is below shin_clearance_m above the ground (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
@@ -351,19 +366,8 @@ def paper_task() -> Cost:
 def walking() -> Cost:
     """A walking cost in the spirit of MJPC's quadruped task, with a 2 Hz trot schedule.
 
-    ``contact_schedule`` is not in it. Added with ``planner.tuned()`` (3 seeds x 20 s walks) it
-    brings the feet closer to the schedule (``metrics.gait_pattern``'s schedule agreement) but
-    costs walks. Without it: agreement 0.56-0.58, no fall. Weight 0.1: 0.61-0.62 in the two walks
-    that lasted, one fell at 2.6 s. Weight 0.3: 0.69-0.70 where it walked, two of three fell (5.4 s,
-    8.2 s). Weight 1.0: 0.70-0.77, one fell (5.7 s). With a 0.4 s horizon, weight 0.3: 0.60-0.64,
-    one fell (8.5 s). With 48 candidates, weight 0.3: 0.67-0.69, one fell (15.1 s); weight 1.0 on
-    5 seeds: 0.75-0.80, three fell (14.5-19.2 s).
-
-    With ``planner.refined()`` (one cross-entropy iteration per replan) the term holds the walk and
-    gives a trot (5 seeds x 20 s). Weight 1.0: agreement 0.875-0.904, diagonal pairs together
-    0.79-0.86 of the time, one fell (19.05 s). Weight 0.5: agreement 0.85-0.88, diagonal pairs
-    0.74-0.81, vx 0.503-0.516 m/s, no fall; under the 150 N pushes of notebooks 05-06, 2 of 20 fell
-    and 16 of 20 met the push bar (``refined()`` alone: 1 and 19, agreement 0.64-0.70).
+    ``contact_schedule`` is left out: it brings the feet closer to the schedule but costs walks
+    with plain predictive sampling (``data/ablations/costs.csv``).
     """
     return Cost(name="walking", terms=(
         CostTerm("upright", 3.0, "quadratic"),

@@ -100,8 +100,8 @@ class RewardConfig:
     robot's weight on one foot)."""
     gait_push_grace_s: float = 0.0
     """For this long after a training push starts, the gait term pays in full, so recovery steps
-    off the trot schedule are not penalized (s; 0 disables). Tried at 1 s: no fewer falls under
-    150 N pushes and a slower walk (0.42 m/s), so it is off in ``rl.tuned()``."""
+    off the trot schedule are not penalized (s; 0 disables). Off in ``rl.tuned()`` (variants:
+    ``data/ablations/ppo_recipe.csv``)."""
     termination: float = -2.0
     """Added once when an episode terminates on failure (not clipped)."""
     alive: float = 0.0
@@ -129,9 +129,8 @@ class PushConfig:
     max_force_n: float = 150.0
     """Largest push magnitude (N); each push draws uniformly from [min_force_n, max_force_n]."""
     min_force_n: float = 0.0
-    """Smallest push magnitude (N). At 50 N with pushes every 1-3 s the walk of ``rl.tuned()`` was
-    slower (0.42-0.44 m/s) and fell more; at 100 N with the ``alive`` bonus see ``rl.tuned()``'s
-    docstring. tuned() keeps 0."""
+    """Smallest push magnitude (N). ``rl.tuned()`` uses 100 N, so that most training pushes are as
+    hard as the 150 N test push (variants: ``data/ablations/ppo_recipe.csv``)."""
     duration_s: float = 0.2
     """Length of each push (s)."""
     interval_s: tuple[float, float] = (2.0, 5.0)
@@ -139,9 +138,8 @@ class PushConfig:
     ramp_steps: int = 0
     """Curriculum: over each env's first ``ramp_steps`` control steps (counted across episodes), the
     largest push grows linearly from ``min_force_n`` to ``max_force_n``, so the policy learns to walk
-    before it is shoved hard (0: full range from the start). Tried with ``rl.tuned()`` ramping to
-    300 N over 120,000 steps (64% of training): 9 of 20 test pushes (150 N) failed with mean and with
-    sampled actions, against 13 and 6 without it, so tuned() does not ramp."""
+    before it is shoved hard (0: full range from the start). ``rl.tuned()`` does not ramp (variants:
+    ``data/ablations/ppo_recipe.csv``)."""
 
     def __post_init__(self):
         check_real("PushConfig.max_force_n", self.max_force_n, min_value=0.0)

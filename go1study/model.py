@@ -392,6 +392,7 @@ class Layout:
     """Indices into a compiled Go1 model's arrays, looked up once by name."""
 
     model: mujoco.MjModel = dataclasses.field(repr=False, compare=False)
+    """The compiled model the indices belong to."""
 
     @cached_property
     def trunk_body(self) -> int:
@@ -408,6 +409,17 @@ class Layout:
         """qvel addresses of the 12 actuated joints."""
         return np.array([self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
                          for j in JOINT_NAMES])
+
+    @cached_property
+    def hip_offsets_xy(self) -> np.ndarray:
+        """(4, 2) horizontal offsets of the thigh joints from the trunk origin, trunk frame, legs FL, FR, RL, RR:
+        where each foot stands at the home pose."""
+        m = self.model
+        out = []
+        for leg in LEGS:
+            thigh = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_thigh")
+            out.append(m.body_pos[m.body_parentid[thigh]][:2] + m.body_pos[thigh][:2])
+        return np.array(out)
 
     @cached_property
     def foot_geoms(self) -> np.ndarray:

@@ -123,6 +123,10 @@ class PlannerConfig:
     (cheaper per step; see ``benchmarks/bench_planner.py``)."""
     nthread: int | None = None
     """Rollout threads; None uses every core."""
+    iterations: int = 1
+    """Rounds of predictive sampling per replan, each around the previous round's winner (which
+    stays candidate 0): the compute MuJoCo MPC spends planning asynchronously between physics
+    steps, emulated in simulated time."""
     refine_iterations: int = 0
     """Extra cross-entropy iterations per replan (0: plain predictive sampling)."""
     keep_elites: int = 0
@@ -184,6 +188,7 @@ class PlannerConfig:
         check_choice("PlannerConfig.planning_cone", self.planning_cone, go1.FRICTION_CONES)
         if self.nthread is not None:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
+        check_int("PlannerConfig.iterations", self.iterations, min_value=1, max_value=64)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
         check_real("PlannerConfig.refine_cost_ratio", self.refine_cost_ratio, min_value=0.0)
@@ -212,6 +217,16 @@ class PlannerConfig:
     @property
     def threads(self) -> int:
         return self.nthread if self.nthread is not None else (os.cpu_count() or 1)
+
+    @property
+    def rollouts_per_replan(self) -> int:
+        """Candidates rolled out per replan: every sampling round and refinement iteration."""
+        return self.n_samples * self.iterations + (self.refine_samples or self.n_samples) * self.refine_iterations
+
+    @property
+    def planning_steps_per_s(self) -> float:
+        """Planning-model steps simulated per second of simulated time: the planner's compute."""
+        return self.rollouts_per_replan * self.horizon_steps / self.replan_period_s
 
 
 def paper() -> PlannerConfig:
@@ -256,7 +271,13 @@ def refined() -> PlannerConfig:
     return with_refinement(tuned())
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "refined": refined}
+def fast() -> PlannerConfig:
+    """:func:`tuned` with 8 candidates over 0.2 s, for fast mode: about real time on 2 cores instead
+    of about 0.3x. It walks worse; fast-mode numbers check the pipeline, not the paper."""
+    return dataclasses.replace(tuned(), n_samples=8, horizon_s=0.2)
+
+
+PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast}
 
 
 # --------------------------------------------------------------------------------------
@@ -317,6 +338,8 @@ class PredictiveSampler:
         self.init_state = np.zeros((N, self.nstate))
         self.cost = config.cost
         self.rng = np.random.default_rng(seed)
+        self.recorder: PlanRecorder | None = None
+        self.predicted_qpos = None
         self.reset(seed=seed)
         self.reset_stats()
 
@@ -379,22 +402,24 @@ class PredictiveSampler:
         knots = self.knots
         knots[:1 + kept] = interpolate(self.plan_t0 + self.knot_offsets, previous.swapaxes(0, 1),
                                        t + self.knot_offsets, self.config.interpolation).swapaxes(0, 1)
-        nominal = knots[0].copy()
-        fresh = self.N - 1 - kept
-        if self.config.antithetic:
-            half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu))
-            noise = np.concatenate([half, -half])[:fresh]
-        else:
-            noise = self.rng.standard_normal((fresh, self.K, self.model.nu))
-        noise[: fresh // 2] *= self.sigma
-        noise[fresh // 2:] *= self.sigma_wide
-        np.clip(nominal + noise, self.lo, self.hi, out=knots[1 + kept:])
+        self._sample_around(knots[0].copy(), knots[1 + kept:])
         costs = self._rollout(knots)
         best = int(np.argmin(costs))
         best_knots, best_cost = knots[best].copy(), costs[best]
+        self._keep_prediction(best)
         if self.config.keep_elites:
             order = [i for i in np.argsort(costs) if i != best and np.isfinite(costs[i])]
             self.runners_up = knots[order[: self.config.keep_elites]].copy()
+        for _ in range(self.config.iterations - 1):
+            # Another round of predictive sampling around the winner so far (candidate 0), as
+            # MuJoCo MPC's planning loop runs while the physics advances.
+            knots[0] = best_knots
+            self._sample_around(best_knots, knots[1:])
+            costs = self._rollout(knots)
+            i = int(np.argmin(costs))
+            if costs[i] < best_cost:
+                best_knots, best_cost = knots[i].copy(), costs[i]
+                self._keep_prediction(i)
         R = self.config.refine_samples or self.N
         iterations = self.config.refine_iterations if self._wants_refinement(t, best_cost) else 0
         self.stats["refined_replans"] += iterations > 0
@@ -410,13 +435,32 @@ class PredictiveSampler:
             i = int(np.argmin(costs))
             if costs[i] < best_cost:
                 best_knots, best_cost = knots[i].copy(), costs[i]
+                self._keep_prediction(i)
         self.plan_knots, self.plan_t0, self.best_cost = best_knots, t, float(best_cost)
         self.last_costs = costs.copy()
         self.stats["replans"] += 1
+        if self.recorder is not None:
+            self.recorder.record(t, self.best_cost, self.predicted_qpos, self.action(t), data)
         wall = _time.perf_counter() - wall0
         self.stats["plan_wall_s"] += wall
         self.stats["plan_wall_max_s"] = max(self.stats["plan_wall_max_s"], wall)
         return self.best_cost
+
+    def _sample_around(self, nominal: np.ndarray, out: np.ndarray) -> None:
+        """Fill ``out`` (n, K, nu) with the nominal plus Gaussian noise, clamped to the control range."""
+        fresh = len(out)
+        if self.config.antithetic:
+            half = self.rng.standard_normal(((fresh + 1) // 2, self.K, self.model.nu))
+            noise = np.concatenate([half, -half])[:fresh]
+        else:
+            noise = self.rng.standard_normal((fresh, self.K, self.model.nu))
+        noise[: fresh // 2] *= self.sigma
+        noise[fresh // 2:] *= self.sigma_wide
+        np.clip(nominal + noise, self.lo, self.hi, out=out)
+
+    def _keep_prediction(self, candidate: int) -> None:
+        if self.recorder is not None:
+            self.predicted_qpos = self.state_out[candidate, :, 1:1 + 7].copy()
 
     def _wants_refinement(self, t: float, first_round_cost: float) -> bool:
         cfg = self.config
@@ -448,16 +492,49 @@ class PredictiveSampler:
                 "knot_times": self.plan_t0 + self.knot_offsets, "knots": self.knots[:n].copy()}
 
 
+class PlanRecorder:
+    """What the planner saw and predicted at each replan, for the fall analysis (``go1study.falls``).
+
+    Per replan: the time, the winning plan's total cost, the trunk pose (qpos[:7]) it predicts
+    over the horizon, the action applied from then, and the true state and sensors of the
+    simulation it planned from.
+    """
+
+    def __init__(self):
+        self.time, self.best_cost, self.predicted, self.ctrl = [], [], [], []
+        self.qpos, self.qvel, self.sensordata = [], [], []
+
+    def record(self, t: float, best_cost: float, predicted_qpos: np.ndarray, ctrl: np.ndarray,
+               data: mujoco.MjData) -> None:
+        self.time.append(t)
+        self.best_cost.append(best_cost)
+        self.predicted.append(predicted_qpos)
+        self.ctrl.append(np.array(ctrl, dtype=float))
+        self.qpos.append(data.qpos.copy())
+        self.qvel.append(data.qvel.copy())
+        self.sensordata.append(data.sensordata.copy())
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The records stacked: ``time`` (R,), ``best_cost`` (R,), ``predicted`` (R, H, 7),
+        ``ctrl`` (R, nu) the action applied from then, ``qpos`` (R, nq), ``qvel`` (R, nv),
+        ``sensordata`` (R, nsensordata)."""
+        return {"time": np.array(self.time), "best_cost": np.array(self.best_cost),
+                "predicted": np.array(self.predicted), "ctrl": np.array(self.ctrl), "qpos": np.array(self.qpos),
+                "qvel": np.array(self.qvel), "sensordata": np.array(self.sensordata)}
+
+
 class MPCController:
     """Predictive-sampling MPC for :func:`go1study.runner.run`.
 
     Args:
         config: the :class:`PlannerConfig` (default :func:`tuned`).
+        record: keep a :class:`PlanRecorder` of every replan (``controller.recorder``), for the
+            fall analysis; it does not change what the planner does.
     """
 
     name = "mpc"
 
-    def __init__(self, config: PlannerConfig | None = None):
+    def __init__(self, config: PlannerConfig | None = None, *, record: bool = False):
         self.config = tuned() if config is None else config
         if not isinstance(self.config, PlannerConfig):
             raise TypeError(f"config must be a PlannerConfig, got {self.config!r}")
@@ -465,6 +542,8 @@ class MPCController:
         self.planner: PredictiveSampler | None = None
         self._planner_key = None
         self._next_plan_t = 0.0
+        self.record = bool(record)
+        self.recorder: PlanRecorder | None = None
 
     def reset(self, *, model, data, scenario) -> None:
         key = (scenario.scene, scenario.model)
@@ -476,6 +555,8 @@ class MPCController:
             self._planner_key = key
         self.planner.reset(seed=scenario.seed, t0=float(data.time))
         self.planner.reset_stats()
+        self.recorder = PlanRecorder() if self.record else None
+        self.planner.recorder = self.recorder
         self.planner.set_goal(scenario.command_vx_mps)
         self._next_plan_t = float(data.time)
 

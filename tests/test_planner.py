@@ -436,3 +436,78 @@ def test_bench_planner_prints_the_ratio_last():
     assert any(line.startswith("rollout fraction of planning time: ") for line in lines)
     assert any(line.startswith("planning simulated steps/s") for line in lines)
     assert any(line.startswith("raw single-thread mj_step steps/s") for line in lines)
+
+
+# --------------------------------------------------------------------------------------
+# Rounds of predictive sampling per replan (the compute MJPC spends between physics steps)
+# --------------------------------------------------------------------------------------
+def test_more_rounds_never_plan_worse_than_the_first_round(home_state):
+    model, data = home_state
+    one = sampler(dataclasses.replace(TINY, iterations=1), seed=3)
+    three = sampler(dataclasses.replace(TINY, iterations=3), seed=3)
+    c1, c3 = one.plan(data), three.plan(data)
+    # The first round draws the same noise, so round one's winner is candidate 0 of round two.
+    assert c3 <= c1
+    assert three.stats["rollouts"] == 3 * TINY.n_samples
+    assert one.stats["rollouts"] == TINY.n_samples
+
+
+def test_later_rounds_keep_the_winner_as_candidate_zero(home_state):
+    model, data = home_state
+    one = sampler(dataclasses.replace(TINY, iterations=1), seed=5)
+    two = sampler(dataclasses.replace(TINY, iterations=2), seed=5)
+    one.plan(data)
+    two.plan(data)
+    # Round two's candidate 0 is round one's winner, rolled out again from the same state.
+    np.testing.assert_array_equal(two.knots[0], one.plan_knots)
+    assert float(two.last_costs[0]) == pytest.approx(one.best_cost, rel=1e-12)
+    assert two.best_cost <= one.best_cost
+
+
+def test_one_round_is_the_plain_planner_bit_for_bit(home_state):
+    model, data = home_state
+    a = sampler(TINY, seed=2)
+    b = sampler(dataclasses.replace(TINY, iterations=1), seed=2)
+    for _ in range(3):
+        assert a.plan(data) == b.plan(data)
+    np.testing.assert_array_equal(a.plan_knots, b.plan_knots)
+
+
+def test_compute_counts_every_round():
+    cfg = dataclasses.replace(TINY, iterations=3, refine_iterations=1)
+    assert cfg.rollouts_per_replan == 4 * TINY.n_samples
+    assert cfg.planning_steps_per_s == pytest.approx(4 * TINY.n_samples * cfg.horizon_steps / TINY.replan_period_s)
+
+
+@pytest.mark.parametrize("iterations", [0, 65, 1.5])
+def test_bad_iterations_name_the_field(iterations):
+    with pytest.raises((ValueError, TypeError), match="PlannerConfig.iterations"):
+        dataclasses.replace(TINY, iterations=iterations)
+
+
+def test_the_outcome_does_not_depend_on_the_thread_count():
+    # Planning happens in simulated time and every rollout is independent, so the trial is the
+    # same whether one thread or two roll the candidates out.
+    cfg = dataclasses.replace(plannerlib.tuned(), n_samples=8, iterations=2)
+    sc = runner.Scenario(duration_s=0.3, seed=4)
+    frames = []
+    for nthread in (1, 2):
+        ctl = plannerlib.MPCController(dataclasses.replace(cfg, nthread=nthread))
+        frames.append(runner.run(ctl, sc).frame)
+        ctl.close()
+    assert len(frames[0]) > 10
+    np.testing.assert_array_equal(frames[0].to_numpy(float), frames[1].to_numpy(float))
+
+
+def test_recording_changes_nothing_and_keeps_one_record_per_replan():
+    cfg = dataclasses.replace(TINY, n_samples=6)
+    sc = runner.Scenario(duration_s=0.2, seed=1)
+    plain = runner.run(plannerlib.MPCController(cfg), sc).frame
+    ctl = plannerlib.MPCController(cfg, record=True)
+    recorded = runner.run(ctl, sc).frame
+    np.testing.assert_array_equal(plain.to_numpy(float), recorded.to_numpy(float))
+    rec = ctl.recorder.arrays()
+    n = ctl.planner.stats["replans"]
+    assert rec["time"].shape == (n,) and rec["predicted"].shape == (n, ctl.planner.H, 7)
+    assert rec["qpos"].shape == (n, 19) and rec["ctrl"].shape == (n, 12)
+    np.testing.assert_allclose(np.diff(rec["time"]), cfg.replan_period_s, atol=1e-9)

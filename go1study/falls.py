@@ -1,0 +1,190 @@
+"""Why an MPC trial fell: what the second before each fall shows.
+
+For a trial run with ``MPCController(record=True)`` the planner's records
+(:class:`go1study.planner.PlanRecorder`) and the runner's trajectory give, over
+the window before the fall:
+
+* foot contacts against the trot schedule (stance fraction and agreement per leg);
+* the winning plan's predicted cost against the cost the simulation then incurred
+  over the same horizon (the same :class:`~go1study.costs.Cost`, evaluated on the
+  true states the planner replanned from);
+* the trunk pose the plan predicted at the end of its horizon against where the
+  trunk really was (where the planning model and the simulation disagree);
+* which geom touched the ground, and the heading, roll and pitch.
+
+:func:`classify` turns these into one cause per fall with fixed, stated
+thresholds (:data:`RULES`), so falls can be counted by cause.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+from go1study import costs as costlib
+from go1study import gait
+from go1study import model as go1
+
+#: Thresholds of :func:`classify` (see its docstring).
+RULES = {
+    "window_s": 1.0,
+    "warning_ratio": 3.0,
+    "warning_lead_s": 0.15,
+    "mismatch_ratio": 3.0,
+    "hind_stance_min": 0.25,
+}
+
+
+def per_step_costs(records: dict[str, np.ndarray], cost: costlib.Cost, model_cfg: go1.ModelConfig,
+                   layout: go1.Layout) -> pd.DataFrame:
+    """The planning cost of each recorded true state, per term: one row per replan.
+
+    The states are the ones the planner replanned from, so with the replan period equal
+    to the planning step they are the true trajectory at the planning step.
+    """
+    batch = costlib.RolloutBatch(
+        time=records["time"][None], qpos=records["qpos"][None], qvel=records["qvel"][None],
+        ctrl=records["ctrl"][None], sensordata=records["sensordata"][None], layout=layout, params=cost.params,
+        kp=model_cfg.kp, kv=model_cfg.kv, torque_limits=model_cfg.torque_limits())
+    out = {"t": records["time"]}
+    total = np.zeros(len(records["time"]))
+    for term in cost.terms:
+        r = costlib.RESIDUALS[term.residual][0](batch)
+        c = term.weight * costlib.apply_norm(r, term.norm, term.norm_param)[0]
+        out[term.residual] = c
+        total += c
+    out["total"] = total
+    return pd.DataFrame(out)
+
+
+def plan_log(records: dict[str, np.ndarray], cost: costlib.Cost, *, horizon_steps: int,
+             model_cfg: go1.ModelConfig, layout: go1.Layout, step_ratio: float = 1.0) -> pd.DataFrame:
+    """One row per replan: predicted against incurred cost, and predicted against real trunk pose.
+
+    Columns: ``t``; ``predicted_cost`` (the winner's total over its horizon); ``incurred_cost``
+    (the same cost summed over the true states of the next ``horizon_steps`` replans, times
+    ``step_ratio`` = replan period / planning step; NaN near the end); ``position_error_m``
+    and ``height_error_m`` (the trunk at the end of the predicted horizon against the true
+    trunk then); ``tilt_error_rad`` (the angle between predicted and true trunk z-axes).
+
+    Args:
+        records: :meth:`go1study.planner.PlanRecorder.arrays`.
+        cost: the planner's cost.
+        horizon_steps: planning steps per rollout.
+        model_cfg, layout: the planning model's settings and layout (for sensors and torques).
+        step_ratio: replans per planning step are assumed 1; other ratios scale the sum.
+    """
+    steps = per_step_costs(records, cost, model_cfg, layout)["total"].to_numpy()
+    R, H = len(steps), horizon_steps
+    csum = np.concatenate([[0.0], np.cumsum(steps)])
+    incurred = np.full(R, np.nan)
+    ok = np.arange(R) + H <= R
+    idx = np.flatnonzero(ok)
+    incurred[idx] = (csum[idx + H] - csum[idx]) * step_ratio
+    pred_end = records["predicted"][:, -1, :]  # (R, 7) trunk pose predicted at the horizon's end
+    pos_err = np.full(R, np.nan)
+    z_err = np.full(R, np.nan)
+    tilt_err = np.full(R, np.nan)
+    j = idx + H
+    j = j[j < R]
+    i = j - H
+    true = records["qpos"][j, :7]
+    pos_err[i] = np.linalg.norm(pred_end[i, :3] - true[:, :3], axis=1)
+    z_err[i] = pred_end[i, 2] - true[:, 2]
+    cos_tilt = np.sum(_zaxis(pred_end[i, 3:7]) * _zaxis(true[:, 3:7]), axis=1)
+    tilt_err[i] = np.arccos(np.clip(cos_tilt, -1.0, 1.0))
+    return pd.DataFrame({"t": records["time"], "predicted_cost": records["best_cost"], "incurred_cost": incurred,
+                         "position_error_m": pos_err, "height_error_m": z_err, "tilt_error_rad": tilt_err})
+
+
+def _zaxis(quat: np.ndarray) -> np.ndarray:
+    """Body z-axis in the world of unit quaternions (w, x, y, z), shape (..., 3)."""
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+
+
+def gait_window(frame: pd.DataFrame, start_s: float, end_s: float, *, cadence_hz: float = 2.0) -> dict:
+    """Per-leg stance fraction and agreement with the trot schedule over ``[start_s, end_s)``."""
+    w = frame[(frame["t"] >= start_s) & (frame["t"] < end_s)]
+    out = {}
+    if w.empty:
+        return out
+    stance = gait.in_stance(gait.phase_at(w["t"].to_numpy(), cadence_hz))
+    for i, leg in enumerate(go1.LEGS):
+        contact = w[f"contact_{leg}"].to_numpy(bool)
+        out[f"stance_{leg}"] = float(contact.mean())
+        out[f"agreement_{leg}"] = float((contact == stance[:, i]).mean())
+    return out
+
+
+def fall_features(frame: pd.DataFrame, meta: dict, log: pd.DataFrame | None, *,
+                  window_s: float = RULES["window_s"]) -> dict | None:
+    """What the window before a trial's first fall shows, or None if it did not fall.
+
+    Args:
+        frame, meta: the trial's :class:`~go1study.runner.Trajectory` frame and meta.
+        log: :func:`plan_log` of the trial (None for a controller without records).
+        window_s: how far before the fall to look (s).
+    """
+    tf = meta.get("failure_time_s")
+    if not meta.get("failed") or tf is None:
+        return None
+    reason = meta.get("failure_reason") or ""
+    out = {"failure_time_s": float(tf), "failure_reason": reason,
+           "geom_body": reason.split(": ", 1)[1].split(" geom")[0] if "non-foot" in reason else None}
+    w = frame[(frame["t"] >= tf - window_s) & (frame["t"] <= tf)]
+    if len(w):
+        yaw = np.unwrap(w["yaw"].to_numpy())
+        out.update(heading_change_deg=float(np.degrees(yaw[-1] - yaw[0])), roll_rad=float(w["roll"].iloc[-1]),
+                   pitch_rad=float(w["pitch"].iloc[-1]), vx_mps=float(w["vx"].mean()))
+    out.update(gait_window(frame, tf - window_s, tf))
+    out["hind_stance"] = float(np.mean([out.get("stance_RL", np.nan), out.get("stance_RR", np.nan)]))
+    out["front_stance"] = float(np.mean([out.get("stance_FL", np.nan), out.get("stance_FR", np.nan)]))
+    if log is not None and len(log):
+        before = log[log["t"] < tf - window_s]
+        base_cost = float(np.nanmedian(before["predicted_cost"])) if len(before) > 10 else float(
+            np.nanmedian(log["predicted_cost"]))
+        base_err = float(np.nanmedian(before["position_error_m"])) if len(before) > 10 else float(
+            np.nanmedian(log["position_error_m"]))
+        lw = log[(log["t"] >= tf - window_s) & (log["t"] <= tf)]
+        high = lw[lw["predicted_cost"] > RULES["warning_ratio"] * base_cost]
+        out.update(
+            baseline_cost=base_cost,
+            peak_predicted_cost_ratio=float(lw["predicted_cost"].max() / base_cost),
+            warning_lead_s=float(tf - high["t"].iloc[0]) if len(high) else 0.0,
+            incurred_over_predicted=float(np.nanmedian(lw["incurred_cost"] / lw["predicted_cost"])),
+            baseline_position_error_m=base_err,
+            peak_position_error_ratio=float(np.nanmax(lw["position_error_m"]) / base_err)
+            if lw["position_error_m"].notna().any() else np.nan,
+        )
+    return out
+
+
+def classify(features: dict) -> str:
+    """One cause for a fall, from :func:`fall_features` and the thresholds :data:`RULES`.
+
+    * ``diverged``: the simulation or the action blew up (not a contact).
+    * ``gait_collapse``: the hind feet carried the robot less than ``hind_stance_min`` of the
+      window (the trot had broken down before the fall).
+    * ``model_mismatch``: the plan never warned (its cost stayed under ``warning_ratio`` × its
+      usual level until less than ``warning_lead_s`` before the contact) while the trunk's
+      predicted pose drifted ``mismatch_ratio`` × further from the truth than usual.
+    * ``unforeseen``: no warning and no unusual prediction error: the fall began beyond what
+      the horizon sees.
+    * ``foreseen``: the plan's cost warned at least ``warning_lead_s`` ahead: the planner saw the
+      fall coming and found no way out (the search or its compute fell short).
+    """
+    reason = features.get("failure_reason", "")
+    if "non-foot" not in reason:
+        return "diverged"
+    if features.get("hind_stance", 1.0) < RULES["hind_stance_min"]:
+        return "gait_collapse"
+    if "warning_lead_s" not in features:
+        return "unforeseen"
+    if features["warning_lead_s"] >= RULES["warning_lead_s"]:
+        return "foreseen"
+    if features.get("peak_position_error_ratio", 0.0) >= RULES["mismatch_ratio"]:
+        return "model_mismatch"
+    return "unforeseen"

@@ -1,0 +1,329 @@
+"""How reliably the MPC walks, and how that depends on its compute.
+
+Every trial goes through :func:`go1study.runner.run` with the planner recording its
+replans, so each fall is classified by :mod:`go1study.falls`. The conditions are the
+study's: long flat walks, the paper's four 150 N pushes, and 20 s walks on slippery
+and uneven ground (the uneven heightfield of a trial is drawn from its seed, so the
+evaluation seeds 100+ walk on fields no tuning run saw). Trials are cached one file
+each, keyed by the planner, the trial and the source they ran with, and written
+atomically: an interrupted sweep resumes and loses no finished trial.
+
+``python -m go1study.reliability`` writes ``data/results/mpc_reliability.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from go1study import falls, fastmode, metrics
+from go1study import model as go1
+from go1study import planner as plannerlib
+from go1study import runner
+from go1study._validate import check_choice, check_int, check_positive
+from go1study.io import atomic_write_text, config_hash, config_to_dict
+from go1study.paths import cache_dir
+
+CONDITIONS = ("flat_60s", "push_+x", "push_-x", "push_+y", "push_-y", "slippery_20s", "uneven_20s")
+PUSH_CONDITIONS = CONDITIONS[1:5]
+
+
+@dataclass(frozen=True)
+class ReliabilityConfig:
+    """The trials of the reliability study. Presets: :meth:`paper` (full) and :meth:`fast`."""
+
+    walk_s: float = 60.0
+    """Length of the flat walks (s): long enough to see the falls that come after 20-50 s."""
+    terrain_s: float = 20.0
+    """Length of the slippery and uneven walks (s)."""
+    force_n: float = 150.0
+    """Push magnitude (N), for 0.2 s at the trunk: the paper's recovery test."""
+    push_earliest_s: float = 4.0
+    """The push starts uniformly in ``[push_earliest_s, push_earliest_s + push_spread_s]``, from the seed."""
+    push_spread_s: float = 2.0
+    """Spread of the push start (s)."""
+    after_push_s: float = 3.0
+    """Simulated time watched after the push ends (s)."""
+    command_vx_mps: float = 0.5
+    """Commanded forward speed (m/s)."""
+    settle_after_s: float = 2.0
+    """Mean vx is taken after this start-up time (s)."""
+    back_band_mps: float = 0.1
+    """A push is met when vx is back within this band of the command ..."""
+    back_within_s: float = 2.0
+    """... within this time after the push ends (s)."""
+
+    def __post_init__(self):
+        for name in ("walk_s", "terrain_s", "force_n", "after_push_s", "back_band_mps", "back_within_s"):
+            check_positive(f"ReliabilityConfig.{name}", getattr(self, name))
+
+    @classmethod
+    def paper(cls) -> "ReliabilityConfig":
+        """The bars' trials: 60 s flat walks, 20 s terrain walks, pushes watched for 3 s."""
+        return cls()
+
+    @classmethod
+    def fast(cls) -> "ReliabilityConfig":
+        """The same trials, seconds long (for tests and fast mode)."""
+        return cls(walk_s=1.5, terrain_s=1.0, push_earliest_s=0.8, push_spread_s=0.2, after_push_s=0.6,
+                   settle_after_s=0.5, back_within_s=0.5)
+
+
+def default_config() -> ReliabilityConfig:
+    return fastmode.pick(ReliabilityConfig.paper(), ReliabilityConfig.fast())
+
+
+def push_start_s(seed: int, cfg: ReliabilityConfig) -> float:
+    """The seed's push start (s), on the 0.01 s grid, the same for every controller."""
+    rng = np.random.default_rng(10_000 + seed)
+    return float(np.round(cfg.push_earliest_s + cfg.push_spread_s * rng.random(), 2))
+
+
+def scenario(condition: str, seed: int, cfg: ReliabilityConfig | None = None) -> runner.Scenario:
+    """The :class:`~go1study.runner.Scenario` of one trial of ``condition``."""
+    cfg = default_config() if cfg is None else cfg
+    check_choice("condition", condition, CONDITIONS)
+    check_int("seed", seed, min_value=0)
+    common = dict(command_vx_mps=cfg.command_vx_mps, seed=seed, log_dt_s=0.01)
+    if condition == "flat_60s":
+        return runner.Scenario(scene=go1.scene("flat"), duration_s=cfg.walk_s, **common)
+    if condition == "slippery_20s":
+        return runner.Scenario(scene=go1.scene("slippery"), duration_s=cfg.terrain_s, **common)
+    if condition == "uneven_20s":
+        return runner.Scenario(scene=go1.scene("uneven", terrain_seed=seed), duration_s=cfg.terrain_s, **common)
+    start = push_start_s(seed, cfg)
+    push = runner.push_along(condition.removeprefix("push_"), force_n=cfg.force_n, start_s=start)
+    push = dataclasses.replace(push, force_n=tuple(f + 0.0 for f in push.force_n))
+    return runner.Scenario(scene=go1.scene("flat"), duration_s=round(push.end_s + cfg.after_push_s, 6),
+                           pushes=(push,), **common)
+
+
+# ----------------------------------------------------------------------------------------
+# One trial
+# ----------------------------------------------------------------------------------------
+def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+              cfg: ReliabilityConfig | None = None) -> dict:
+    """Run one trial and summarize it as a row (see :data:`COLUMNS`)."""
+    cfg = default_config() if cfg is None else cfg
+    sc = scenario(condition, seed, cfg)
+    controller = plannerlib.MPCController(planner_cfg, record=True)
+    try:
+        traj = runner.run(controller, sc)
+        records = controller.recorder.arrays() if controller.recorder is not None else None
+        sampler = controller.planner
+        cause = None
+        if traj.failed:
+            log = None
+            if records is not None and len(records["time"]) > planner_cfg.horizon_steps:
+                log = falls.plan_log(records, planner_cfg.cost, horizon_steps=planner_cfg.horizon_steps,
+                                     model_cfg=sampler.model_cfg, layout=sampler.layout,
+                                     step_ratio=planner_cfg.replan_period_s / planner_cfg.planning_timestep_s)
+            features = falls.fall_features(traj.frame, traj.meta, log)
+            cause = falls.classify(features) if features else None
+    finally:
+        controller.close()
+    return summarize(label, planner_cfg, condition, seed, traj, cfg, fall_cause=cause)
+
+
+def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+              traj: runner.Trajectory, cfg: ReliabilityConfig, *, fall_cause: str | None = None) -> dict:
+    """The row of a finished trial."""
+    f = traj.frame
+    after = f[f["t"] >= cfg.settle_after_s]
+    row = {
+        "planner": label, "condition": condition, "seed": seed,
+        "duration_s": float(traj.meta["scenario"]["duration_s"]),
+        "failed": traj.failed, "failure_time_s": traj.failure_time_s, "failure_reason": traj.failure_reason,
+        "fall_cause": fall_cause,
+        "mean_vx_mps": float(after["vx"].mean()) if len(after) else np.nan,
+        "vx_rms_error_mps": float(np.sqrt(np.mean((after["vx"] - cfg.command_vx_mps) ** 2))) if len(after) else np.nan,
+        "vy_variance": float(after["vy"].var()) if len(after) > 1 else np.nan,
+        "realtime_factor": float(traj.meta["realtime_factor"]),
+        "n_samples": planner_cfg.n_samples, "iterations": planner_cfg.iterations,
+        "horizon_s": planner_cfg.horizon_s, "replan_period_s": planner_cfg.replan_period_s,
+        "rollouts_per_s": planner_cfg.rollouts_per_replan / planner_cfg.replan_period_s,
+        "planning_steps_per_s": planner_cfg.planning_steps_per_s,
+        "nthread": planner_cfg.threads,
+    }
+    pushes = traj.meta["scenario"].get("pushes") or []
+    if condition in PUSH_CONDITIONS and pushes:
+        p = pushes[0]
+        end = p["start_s"] + p["duration_s"]
+        resp = metrics.push_response(f["t"].to_numpy(), f["vx"].to_numpy(), push_start_s=p["start_s"],
+                                     push_end_s=end, reference=cfg.command_vx_mps, band=cfg.back_band_mps,
+                                     window_s=min(cfg.after_push_s, f["t"].iloc[-1] - end))
+        back = bool(resp["settled"]) and resp["settling_time_s"] <= cfg.back_within_s
+        row.update(push_start_s=p["start_s"], settling_time_s=resp["settling_time_s"],
+                   met_push_bar=bool(back and not traj.failed))
+    else:
+        row.update(push_start_s=np.nan, settling_time_s=np.nan, met_push_bar=np.nan)
+    return row
+
+
+COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time_s", "failure_reason",
+           "fall_cause", "mean_vx_mps", "vx_rms_error_mps", "vy_variance", "realtime_factor", "n_samples",
+           "iterations", "horizon_s", "replan_period_s", "rollouts_per_s", "planning_steps_per_s", "nthread",
+           "push_start_s", "settling_time_s", "met_push_bar")
+
+
+# ----------------------------------------------------------------------------------------
+# Cached sweeps
+# ----------------------------------------------------------------------------------------
+_TRIAL_SOURCES = ("planner.py", "costs.py", "model.py", "runner.py", "gait.py", "falls.py", "reliability.py",
+                  "metrics.py")
+
+
+def code_fingerprint(paths=None) -> str:
+    """A hash of the source the trials run (default: :data:`_TRIAL_SOURCES` of the package) and
+    MuJoCo's version, docstrings and comments left out: they change no result."""
+    pkg = Path(__file__).parent
+    paths = [pkg / name for name in _TRIAL_SOURCES] if paths is None else [Path(p) for p in paths]
+    h = hashlib.sha256()
+    for path in paths:
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
+                    getattr(body[0], "value", None), ast.Constant) and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+        h.update(ast.dump(tree).encode())
+    import mujoco
+
+    h.update(mujoco.__version__.encode())
+    return h.hexdigest()[:12]
+
+
+def trial_key(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int, cfg: ReliabilityConfig) -> str:
+    # The thread count changes no outcome (planning is in simulated time), only the speed.
+    planner_dict = config_to_dict(dataclasses.replace(planner_cfg, nthread=None))
+    return config_hash({"planner": planner_dict, "condition": condition, "seed": seed,
+                        "trials": config_to_dict(cfg), "code": code_fingerprint()}, length=16)
+
+
+def trials_dir() -> Path:
+    return cache_dir() / "reliability"
+
+
+def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, seeds=(100,), *,
+          cfg: ReliabilityConfig | None = None, progress: bool = True, root: Path | None = None) -> pd.DataFrame:
+    """Every (planner, condition, seed) trial, one row each, from the cache where already run.
+
+    Args:
+        planners: label -> planner config.
+        conditions: any of :data:`CONDITIONS`.
+        seeds: trial seeds (the study's evaluation seeds are 100 and up).
+        cfg: the trials' settings (default: :meth:`ReliabilityConfig.paper`, or ``fast`` in fast mode).
+        progress: a tqdm bar counting trials.
+        root: cache folder (default ``.cache/<mode>/reliability``).
+    """
+    cfg = default_config() if cfg is None else cfg
+    for c in conditions:
+        check_choice("condition", c, CONDITIONS)
+    root = trials_dir() if root is None else Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    jobs = [(label, p, c, s) for label, p in planners.items() for c in conditions for s in seeds]
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(jobs), unit="trial", desc="MPC reliability")
+    rows = []
+    for label, p, c, s in jobs:
+        path = root / f"{trial_key(p, c, s, cfg)}.json"
+        if path.exists():
+            row = json.loads(path.read_text())
+            row["planner"] = label
+        else:
+            row = trial_row(label, p, c, s, cfg)
+            atomic_write_text(path, json.dumps(row, default=_json_default))
+        rows.append(row)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"{label} {c} seed {s}: {'fell' if row['failed'] else 'ok'}")
+    if bar is not None:
+        bar.close()
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def _json_default(x):
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    raise TypeError(f"not JSON serializable: {x!r}")
+
+
+# ----------------------------------------------------------------------------------------
+# Summaries
+# ----------------------------------------------------------------------------------------
+def falls_by_condition(table: pd.DataFrame) -> pd.DataFrame:
+    """Falls as k of n per planner and condition, with the causes counted."""
+    g = table.groupby(["planner", "condition"], sort=False)
+    out = g.agg(n=("failed", "size"), falls=("failed", "sum"), mean_vx_mps=("mean_vx_mps", "mean"),
+                realtime_factor=("realtime_factor", "median")).reset_index()
+    out["falls_k_of_n"] = [f"{int(k)} of {int(n)}" for k, n in zip(out["falls"], out["n"])]
+    causes = (table[table["failed"]].groupby(["planner", "condition"])["fall_cause"]
+              .agg(lambda s: ", ".join(f"{k} {v}" for k, v in s.value_counts().items())))
+    out["causes"] = [causes.get((p, c), "") for p, c in zip(out["planner"], out["condition"])]
+    return out
+
+
+def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None) -> pd.DataFrame:
+    """The reliability bars for one planner: what each measured, and whether it is met."""
+    cfg = default_config() if cfg is None else cfg
+    t = table[table["planner"] == planner]
+    walks = t[t["condition"] == "flat_60s"]
+    pushes = t[t["condition"].isin(PUSH_CONDITIONS)]
+    rows = []
+    if len(walks):
+        vx = walks.loc[~walks["failed"], "mean_vx_mps"]
+        ok_vx = bool(len(vx) and (abs(vx - cfg.command_vx_mps) <= 0.05).all())
+        rows.append({"bar": f"{len(walks)} flat walks of {cfg.walk_s:g} s: no fall, mean vx within 0.5 ± 0.05 m/s",
+                     "measured": f"{int(walks['failed'].sum())} of {len(walks)} fell; vx "
+                                 f"{vx.min():.3f}-{vx.max():.3f} m/s" if len(vx) else "all fell",
+                     "met": bool(not walks["failed"].any() and ok_vx)})
+    if len(pushes):
+        k, n = int(pushes["failed"].sum()), len(pushes)
+        met = int(pushes["met_push_bar"].fillna(False).astype(bool).sum())
+        rows.append({"bar": f"{n} pushes of {cfg.force_n:g} N: at most {n // 40 or 1} fall",
+                     "measured": f"{k} of {n} fell", "met": k <= max(1, n // 40)})
+        need = int(np.ceil(n * 38 / 40))
+        rows.append({"bar": f"vx back within {cfg.back_band_mps} m/s within {cfg.back_within_s:g} s in >= {need}",
+                     "measured": f"{met} of {n}", "met": met >= need})
+    for c in ("slippery_20s", "uneven_20s"):
+        w = t[t["condition"] == c]
+        if len(w):
+            rows.append({"bar": f"{c}: reported (goal: no fall)",
+                         "measured": f"{int(w['failed'].sum())} of {len(w)} fell", "met": np.nan})
+    return pd.DataFrame(rows)
+
+
+def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
+    """Falls and tracking against the planner's compute: one row per planner.
+
+    ``rollouts_per_s`` is candidates × rounds per replan ÷ replan period; ``walk_falls`` and
+    ``push_falls`` are fractions with their counts; tracking is the RMS vx error of the walks
+    that did not fall.
+    """
+    rows = []
+    for label, t in table.groupby("planner", sort=False):
+        walks = t[t["condition"] == "flat_60s"]
+        pushes = t[t["condition"].isin(PUSH_CONDITIONS)]
+        rows.append({
+            "planner": label, "rollouts_per_s": float(t["rollouts_per_s"].iloc[0]),
+            "planning_steps_per_s": float(t["planning_steps_per_s"].iloc[0]),
+            "iterations": int(t["iterations"].iloc[0]), "n_samples": int(t["n_samples"].iloc[0]),
+            "walks": len(walks), "walk_falls": int(walks["failed"].sum()),
+            "pushes": len(pushes), "push_falls": int(pushes["failed"].sum()),
+            "vx_rms_error_mps": float(walks.loc[~walks["failed"], "vx_rms_error_mps"].mean())
+            if (~walks["failed"]).any() else np.nan,
+            "realtime_factor": float(t["realtime_factor"].median()),
+        })
+    return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)

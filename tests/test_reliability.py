@@ -1,0 +1,111 @@
+"""The MPC reliability study: its trials, the resumable cache, the bars and the compute curve."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from go1study import planner, reliability
+
+FAST = reliability.ReliabilityConfig.fast()
+TINY = planner.PlannerConfig(n_samples=4, horizon_s=0.05, nthread=1)
+
+
+@pytest.mark.parametrize("condition", reliability.CONDITIONS)
+def test_every_condition_builds_its_scenario(condition):
+    sc = reliability.scenario(condition, 100, reliability.ReliabilityConfig.paper())
+    if condition == "flat_60s":
+        assert sc.duration_s == 60.0 and not sc.pushes
+    elif condition in reliability.PUSH_CONDITIONS:
+        (push,) = sc.pushes
+        assert push.magnitude_n == pytest.approx(150.0) and push.duration_s == 0.2
+        assert 4.0 <= push.start_s <= 6.0
+        assert sc.duration_s == pytest.approx(push.end_s + 3.0)
+    else:
+        assert sc.duration_s == 20.0 and sc.scene.name == condition.split("_")[0]
+    if condition == "uneven_20s":
+        # Evaluation trials walk on heightfields drawn from their own seed.
+        assert sc.scene.terrain_seed == 100
+
+
+def test_the_push_time_is_the_seeds_and_the_same_for_every_direction():
+    starts = {c: reliability.scenario(c, 105).pushes[0].start_s for c in reliability.PUSH_CONDITIONS}
+    assert len(set(starts.values())) == 1
+    assert reliability.scenario("push_+x", 106).pushes[0].start_s != starts["push_+x"]
+
+
+def test_bad_condition_names_the_field():
+    with pytest.raises(ValueError, match="condition"):
+        reliability.scenario("push_up", 100)
+
+
+def test_sweep_resumes_from_the_cache_without_rerunning(tmp_path, monkeypatch):
+    first = reliability.sweep({"tiny": TINY}, ("flat_60s", "push_-y"), (100,), cfg=FAST, progress=False,
+                              root=tmp_path)
+    assert list(first.columns) == list(reliability.COLUMNS)
+    assert len(first) == 2 and len(list(tmp_path.glob("*.json"))) == 2
+
+    def boom(*a, **k):
+        raise AssertionError("a cached trial was run again")
+
+    monkeypatch.setattr(reliability, "trial_row", boom)
+    again = reliability.sweep({"renamed": TINY}, ("flat_60s", "push_-y"), (100,), cfg=FAST, progress=False,
+                              root=tmp_path)
+    pd.testing.assert_frame_equal(first.drop(columns="planner"), again.drop(columns="planner"))
+    assert (again["planner"] == "renamed").all()
+
+
+def test_the_thread_count_shares_the_cache_entry():
+    assert reliability.trial_key(TINY, "flat_60s", 100, FAST) == reliability.trial_key(
+        dataclasses.replace(TINY, nthread=2), "flat_60s", 100, FAST)
+    assert reliability.trial_key(TINY, "flat_60s", 100, FAST) != reliability.trial_key(
+        dataclasses.replace(TINY, iterations=2), "flat_60s", 100, FAST)
+
+
+def test_the_code_fingerprint_ignores_docstrings_but_not_code(tmp_path):
+    a = tmp_path / "a.py"
+    a.write_text('"""Module."""\ndef f():\n    """Doc."""\n    return 1  # why\n')
+    base = reliability.code_fingerprint([a])
+    a.write_text('"""Another module text."""\ndef f():\n    """Other doc."""\n    return 1\n')
+    assert reliability.code_fingerprint([a]) == base
+    a.write_text('"""Module."""\ndef f():\n    return 2\n')
+    assert reliability.code_fingerprint([a]) != base
+
+
+def _table(walk_falls, push_falls, n_walks=10, n_pushes=40, met=40):
+    rows = []
+    for i in range(n_walks):
+        rows.append({"planner": "p", "condition": "flat_60s", "seed": 100 + i, "failed": i < walk_falls,
+                     "mean_vx_mps": 0.49, "met_push_bar": np.nan, "fall_cause": "foreseen" if i < walk_falls else None,
+                     "rollouts_per_s": 3200.0, "planning_steps_per_s": 96000.0, "iterations": 1, "n_samples": 32,
+                     "vx_rms_error_mps": 0.1, "realtime_factor": 0.8})
+    for i in range(n_pushes):
+        rows.append({"planner": "p", "condition": reliability.PUSH_CONDITIONS[i % 4], "seed": 100 + i // 4,
+                     "failed": i < push_falls, "mean_vx_mps": 0.5, "met_push_bar": i >= n_pushes - met,
+                     "fall_cause": None, "rollouts_per_s": 3200.0, "planning_steps_per_s": 96000.0,
+                     "iterations": 1, "n_samples": 32, "vx_rms_error_mps": 0.1, "realtime_factor": 0.8})
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("walk_falls, push_falls, met, expect", [
+    (0, 1, 38, [True, True, True]),
+    (1, 1, 38, [False, True, True]),
+    (0, 2, 40, [True, False, True]),
+    (0, 0, 37, [True, True, False]),
+])
+def test_bars_count_falls_and_recoveries(walk_falls, push_falls, met, expect):
+    b = reliability.bars(_table(walk_falls, push_falls, met=met), "p", reliability.ReliabilityConfig.paper())
+    assert b["met"].tolist() == expect
+
+
+def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
+    t = pd.concat([_table(3, 2).assign(planner="small", rollouts_per_s=3200.0),
+                   _table(0, 0).assign(planner="big", rollouts_per_s=6400.0)])
+    curve = reliability.compute_curve(t)
+    assert curve["planner"].tolist() == ["small", "big"]
+    assert curve["walk_falls"].tolist() == [3, 0] and curve["push_falls"].tolist() == [2, 0]
+    f = reliability.falls_by_condition(t)
+    assert f.loc[(f.planner == "small") & (f.condition == "flat_60s"), "falls_k_of_n"].item() == "3 of 10"

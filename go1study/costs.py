@@ -262,6 +262,7 @@ class CostTerm:
     residual: str
     """A key of :data:`RESIDUALS`."""
     weight: float
+    """Multiplies the term's norm, summed over the horizon, in the candidate's total cost."""
     norm: str = "quadratic"
     """One of ``quadratic``, ``smooth_abs``, ``l2``."""
     norm_param: float = 0.1
@@ -302,8 +303,11 @@ class Cost:
     """A planning cost: weighted terms plus the targets they share."""
 
     terms: tuple[CostTerm, ...]
+    """The weighted terms, one per residual."""
     params: CostParams = field(default_factory=CostParams)
+    """Targets the residuals share (the velocity goal, the trunk height, ...)."""
     name: str = "custom"
+    """A label for tables and plots (``walking``, ``paper_task``, ...)."""
 
     def __post_init__(self):
         if not self.terms or not all(isinstance(t, CostTerm) for t in self.terms):

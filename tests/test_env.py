@@ -167,11 +167,15 @@ def test_terminates_when_the_robot_falls():
         env.close()
 
 
-def test_reward_config_fields_are_documented():
+@pytest.mark.parametrize("cls", [go1env.RewardConfig, go1env.PushConfig, go1env.EnvConfig], ids=lambda c: c.__name__)
+def test_env_config_fields_are_documented(cls):
     import dataclasses
 
-    fields = [f.name for f in dataclasses.fields(go1env.RewardConfig)]
-    assert fields, "RewardConfig has no fields"
+    from go1study import configdoc
+
+    docs = configdoc.field_docs(cls)
+    assert list(docs) == [f.name for f in dataclasses.fields(cls)] != []
+    assert [name for name, doc in docs.items() if not doc.strip()] == []
 
 
 def test_render_rgb_array():

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import shutil
+import subprocess
 
 import pytest
 import yaml
@@ -59,8 +61,14 @@ def test_environment_yml_python_satisfies_requires_python():
 def test_makefile_installs_the_pinned_torch_before_the_rest():
     text = (ROOT / "Makefile").read_text()
     torch_pin = next(r for r in _pyproject()["project"]["dependencies"] if r.startswith("torch=="))
-    assert "torch==" in text or "pyproject.toml" in text
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    # What make itself reads as $(TORCH), the requirement the venv recipe installs first.
+    out = subprocess.run(["make", "-s", "-f", "Makefile", "-f", "-", "print-torch"], cwd=ROOT, text=True,
+                         input="print-torch:\n\t@echo $(TORCH)\n", capture_output=True, timeout=60, check=True)
+    assert out.stdout.strip() == torch_pin
     recipe = text[text.index("$(STAMP):"):]
+    assert '$(PY) -m pip install "$(TORCH)"' in recipe
     assert recipe.index("$(TORCH)") < recipe.index("-e '.[tune,cluster]'")
     assert torch_pin.startswith("torch==2.13.0")
 

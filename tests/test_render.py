@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
 import pytest
 
 from go1study import model as go1
-from go1study import render, runner
+from go1study import paths, render, runner
 from go1study.controllers import StandController
 from tests.conftest import compiled
 
@@ -20,8 +22,36 @@ def pushed_trajectory():
     return runner.run(StandController(), runner.Scenario(duration_s=0.5, pushes=(push,)))
 
 
+#: Imports go1study in a fresh interpreter and prints MUJOCO_GL as it was when ``mujoco`` was first imported.
+_PROBE = """
+import importlib.abc, os, sys
+seen = []
+class Probe(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "mujoco" and not seen:
+            seen.append(os.environ.get("MUJOCO_GL", "<unset>"))
+        return None
+sys.meta_path.insert(0, Probe())
+import go1study.render
+print(seen[0] if seen else "<mujoco not imported>")
+"""
+
+
+def _gl_when_mujoco_loads(**env) -> str:
+    clean = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-c", _PROBE], env={**clean, **env}, cwd=str(paths.REPO_ROOT),
+                         capture_output=True, text=True, timeout=120, check=True)
+    return out.stdout.strip().splitlines()[-1]
+
+
 def test_headless_backend_is_chosen_before_mujoco_loads():
-    assert os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY")
+    assert _gl_when_mujoco_loads() == "egl"
+
+
+@pytest.mark.parametrize("env, expected", [({"DISPLAY": ":0"}, "<unset>"), ({"MUJOCO_GL": "osmesa"}, "osmesa")],
+                         ids=["display", "user-choice"])
+def test_a_display_or_a_users_choice_is_left_alone(env, expected):
+    assert _gl_when_mujoco_loads(**env) == expected
 
 
 def test_trajectory_frames_at_the_video_rate(pushed_trajectory):

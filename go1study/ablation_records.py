@@ -116,7 +116,7 @@ for _steps, _lo, _hi, _pf, _hpf, _bar, _hbar, _d1, _d2 in [
         diag_pairs_fl_rr=_d1, diag_pairs_fr_rl=_d2, heldout_walks_n=10, heldout_walk_falls=0, heldout_push_n=40,
         heldout_push_falls=_hpf, heldout_push_met_bar=_hbar, chosen=_steps == 3_750_000,
         notes=("schedule agreement 0.93; the held-out push that fails is -x, seed 9; trained alone in 912 s "
-               "(4,114 steps/s) on 2 cores" if _steps == 3_750_000 else ""),
+               "(4,114 steps/s) on 2 cores, timing recorded at e52f26faeaf1" if _steps == 3_750_000 else ""),
         commit="3081f7648368"))
 PPO_RECIPE.append(_ppo(
     "the preset, seed 1", "seed=1", steps=3_750_000, seed=1, heldout=True, walks_n=5, walk_falls=0,
@@ -220,7 +220,9 @@ PLANNER = [
     {"variant": "refine on demand (ratio 2, hold 0.5 s)", "base": "refined",
      "changed_fields": "refine_cost_ratio=2; refine_hold_s=0.5; planning_frictionloss=True", "push_n": 20,
      "push_falls": 2, "push_met_bar": 14, "walks_n": 5, "walk_falls": 1,
-     "notes": "refines in 6-21 % of the replans of the walks; falls: walk seed 1 at 9.2 s, -y seed 3, -x seed 0",
+     "notes": "refines in 6-21 % of the replans of the walks; falls: walk seed 1 at 9.2 s, -y seed 3, -x seed 0; "
+     "the ratio's scale: along a push trial of tuned() the best cost sits at 6-17, 25-30 at a small stumble, "
+     "260-600 at a bad one, about 100 under the push (cost trace recorded at 4374104ab87f)",
      "source": _PUSH20, "commit": "028e250c2f5b"},
     # Rollout speed of the planning model.
     {"variant": "cold solver start", "base": "tuned", "changed_fields": "planning_warmstart=False",

@@ -42,10 +42,11 @@ class PPOConfig:
     """Parallel environments."""
     vec_env: str = "dummy"
     """``dummy`` (all envs in this process), ``workers`` (the envs split over ``n_workers``
-    processes, :class:`go1study.vecenv.WorkerVecEnv`; the same numbers as ``dummy``) or
-    ``subproc`` (one process each)."""
+    processes, :class:`go1study.vecenv.WorkerVecEnv`; the same numbers as ``dummy``), ``batched``
+    (each process's share stepped together in C, :func:`go1study.batchenv.make`; the same env,
+    numbers equal to solver tolerance) or ``subproc`` (one process each)."""
     n_workers: int = 0
-    """Worker processes for ``vec_env="workers"``; 0: one per CPU core (at most ``n_envs``)."""
+    """Worker processes for ``vec_env="workers"`` or ``"batched"``; 0: one per CPU core (at most ``n_envs``)."""
     learning_rate: float = 3e-4
     """Adam step size, constant over training (so a longer run repeats a shorter one step for step)."""
     n_steps: int = 2048

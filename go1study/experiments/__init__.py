@@ -2,6 +2,8 @@
 
 Notebooks 04 to 11 are built from this package, one module per concern:
 
+* :mod:`~go1study.experiments.configs`: one frozen config per experiment, with ``paper()`` and
+  ``fast()`` presets (``study()`` picks by fast mode);
 * :mod:`~go1study.experiments.specs`: :class:`ControllerSpec` (serializable, so trials can be cached
   by it), :func:`ppo`, :func:`mpc`, :func:`stand`, :func:`study_planner`;
 * :mod:`~go1study.experiments.scenarios`: :func:`walk_scenario`, :func:`push_scenario` (a push at a
@@ -22,15 +24,25 @@ Every public name is re-exported here: ``experiments.run_cached(...)``.
 
 from go1study.experiments.specs import (
     CONTROLLER_KINDS,
-    FAST_PLANNER_OVERRIDES,
     ControllerSpec,
-    fast_planner,
     make_controller,
     mpc,
     ppo,
     stand,
     study_controllers,
     study_planner,
+)
+from go1study.experiments.configs import (
+    CONFIGS,
+    PUSH_RESPONSE,
+    CotConfig,
+    MaxPushConfig,
+    PushStudyConfig,
+    PushTrialConfig,
+    RecoveryConfig,
+    TerrainConfig,
+    VideoConfig,
+    WalkStudyConfig,
 )
 from go1study.experiments.scenarios import (
     STUDY_LOG_DT_S,
@@ -41,7 +53,6 @@ from go1study.experiments.scenarios import (
     walk_scenario,
 )
 from go1study.experiments.summaries import (
-    PUSH_RESPONSE,
     cot_summary,
     joint_usage_summary,
     push_definitions,
@@ -71,7 +82,9 @@ from go1study.experiments.figures import (
 )
 from go1study.experiments.results import (
     RESULT_TABLES,
+    git_state,
     load_results,
+    provenance,
     read_results,
     read_results_record,
     results_dir,

@@ -9,9 +9,12 @@ import pandas as pd
 
 from go1study._validate import check_choice, check_int, check_positive, check_real
 from go1study.experiments import trials
+from go1study.experiments.configs import MaxPushConfig
 from go1study.experiments.scenarios import push_scenario
 from go1study.experiments.specs import ControllerSpec
 from go1study.runner import PUSH_DIRECTIONS, Scenario, Trajectory
+
+_MAX = MaxPushConfig()  # the defaults below
 
 def _survived_push(traj: Trajectory, start_s: float) -> tuple[bool, bool]:
     """(survived, failed before the push)."""
@@ -21,9 +24,11 @@ def _survived_push(traj: Trajectory, start_s: float) -> tuple[bool, bool]:
     return (False, False) if t_fail >= start_s else (False, True)
 
 
-def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n: float = 0.0, hi_n: float = 1200.0,
-                   tol_n: float = 10.0, duration_push_s: float = 0.2, earliest_s: float = 4.0,
-                   spread_s: float = 2.0, after_push_s: float = 2.5, max_probes: int = 30) -> dict:
+def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n: float = _MAX.lo_n,
+                   hi_n: float = _MAX.hi_n, tol_n: float = _MAX.tol_n,
+                   duration_push_s: float = _MAX.push.duration_push_s, earliest_s: float = _MAX.push.earliest_s,
+                   spread_s: float = _MAX.push.spread_s, after_push_s: float = _MAX.push.after_push_s,
+                   max_probes: int = _MAX.max_probes) -> dict:
     """Largest push (N) along ``direction`` the controller survives, by bisection on the force.
 
     A trial survives when no failure (a non-foot geom touching the ground)

@@ -5,12 +5,11 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import pandas as pd
 
-from go1study._validate import check_positive
 from go1study.experiments import trials
+from go1study.experiments.configs import PushStudyConfig
 from go1study.experiments.figures import video
 from go1study.experiments.results import write_results
 from go1study.experiments.scenarios import push_direction, push_scenario, trial_push
@@ -29,37 +28,38 @@ class PushStudy:
     """One row per (controller, trial): :func:`~go1study.experiments.trials.trial_row` plus :func:`push_summary`."""
     trajectories: list
     """Every :class:`~go1study.runner.Trajectory`, for plots and videos."""
-    path: Path
-    """Where the trials table was written."""
+    paths: dict
+    """Where the trials were written, by push axis: ``{"x": .../push_x.csv, "y": .../push_y.csv}``."""
 
 
-def push_study(name: str, controllers: Sequence[ControllerSpec], directions: Sequence[str], seeds: Sequence[int],
-               *, force_n: float = 150.0, duration_push_s: float = 0.2, earliest_s: float = 4.0,
-               spread_s: float = 2.0, after_push_s: float = 3.0, band_mps: float | None = None,
+def push_study(controllers: Sequence[ControllerSpec], config: PushStudyConfig | None = None, *,
                progress: bool = True) -> PushStudy:
-    """The push experiment of notebooks 05 and 06: every controller, direction and seed, cached.
+    """The push experiment: every controller, direction and seed of ``config``, cached.
 
     Each trial is :func:`push_scenario` (the push starts at the seed's :func:`push_time`, the
-    same moment for every controller). The summaries (:func:`push_summary` with ``band_mps``,
-    default ``PUSH_RESPONSE["band"]``) are written to the results table ``name`` together
-    with every setting.
+    same moment for every controller), summarized by :func:`push_summary` within
+    ``config.band_mps``. The trials along x go to the results table ``push_x``, those along y to
+    ``push_y``, each with its config (default :meth:`PushStudyConfig.study`).
     """
-    band = PUSH_RESPONSE["band"] if band_mps is None else check_positive("band_mps", band_mps)
-    scenarios = [push_scenario(seed, d, force_n=force_n, duration_push_s=duration_push_s, duration_s=0.0,
-                               earliest_s=earliest_s, spread_s=spread_s, after_push_s=after_push_s)
-                 for d in directions for seed in seeds]
+    cfg = PushStudyConfig.study() if config is None else config
+    if not isinstance(cfg, PushStudyConfig):
+        raise TypeError(f"config must be an experiments.PushStudyConfig, got {cfg!r}")
+    p = cfg.push
+    scenarios = [push_scenario(seed, d, force_n=p.force_n, duration_push_s=p.duration_push_s, duration_s=0.0,
+                               earliest_s=p.earliest_s, spread_s=p.spread_s, after_push_s=p.after_push_s)
+                 for d in cfg.directions for seed in cfg.seeds]
     plan = pd.DataFrame([{"seed": sc.seed, "direction": push_direction(sc.pushes[0].force_n),
                           "push_start_s": sc.pushes[0].start_s, "push_end_s": sc.pushes[0].end_s,
                           "trial_length_s": sc.duration_s} for sc in scenarios])
     trajectories: list = []
     table = trials.sweep(controllers, scenarios, keep=trajectories, progress=progress,
-                   summarize=functools.partial(push_summary, band_mps=band))
-    path = write_results(name, table, config={
-        "seeds": list(seeds), "directions": list(directions), "force_n": force_n,
-        "push_duration_s": duration_push_s, "earliest_s": earliest_s, "spread_s": spread_s,
-        "after_push_s": after_push_s, "push_response": {**PUSH_RESPONSE, "band": band},
-        "controllers": list(controllers)})
-    return PushStudy(scenarios=plan, trials=table, trajectories=trajectories, path=path)
+                         summarize=functools.partial(push_summary, band_mps=cfg.band_mps))
+    paths = {}
+    for axis in dict.fromkeys(d[1] for d in cfg.directions):
+        part = table[table["direction"].str[1] == axis].reset_index(drop=True)
+        paths[axis] = write_results(f"push_{axis}", part, config=cfg, controllers=controllers,
+                                    extra={"push_response": {**PUSH_RESPONSE, "band": cfg.band_mps}})
+    return PushStudy(scenarios=plan, trials=table, trajectories=trajectories, paths=paths)
 
 
 def push_table(trials: pd.DataFrame, directions: Sequence[str], labels: Sequence[str]) -> pd.DataFrame:

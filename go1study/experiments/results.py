@@ -3,10 +3,13 @@ record; fast runs write under the fast cache, so they never overwrite shipped re
 
 from __future__ import annotations
 
+import dataclasses
+import datetime
 import json
+import platform
 import re
-import time
-from collections.abc import Iterable
+import subprocess
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -15,7 +18,7 @@ import pandas as pd
 import go1study
 from go1study import fastmode
 from go1study.io import atomic_write_csv, atomic_write_text, config_to_dict
-from go1study.paths import RESULTS_DIR, cache_dir
+from go1study.paths import REPO_ROOT, RESULTS_DIR, cache_dir
 from go1study.runner import git_commit
 
 #: Each results table and the notebook that writes it.
@@ -46,19 +49,46 @@ def results_path(name: str) -> Path:
     return results_dir() / f"{name}.csv"
 
 
-def write_results(name: str, frame: pd.DataFrame, *, config: dict | None = None) -> Path:
+def git_state() -> dict:
+    """The checkout's commit and whether tracked files differ from it (``dirty``; None outside git)."""
+    try:
+        out = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+                             capture_output=True, text=True, timeout=10)
+        dirty = bool(out.stdout.strip()) if out.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        dirty = None
+    return {"git_commit": git_commit(), "git_dirty": dirty}
+
+
+def provenance() -> dict:
+    """How a result was made: package, Python and MuJoCo versions, git commit and dirtiness, the time (UTC)."""
+    return {"package_version": go1study.__version__, "python_version": platform.python_version(),
+            "mujoco_version": mujoco.__version__, **git_state(),
+            "written_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
+def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: Sequence = (),
+                  extra: dict | None = None) -> Path:
     """Write a tidy per-trial table atomically, with a ``<name>.meta.json`` record beside it.
 
-    The record holds the settings (``config``), the package and MuJoCo versions,
-    the git commit, fast mode, the row count and the time of writing.
+    Args:
+        name: the table (lower-case letters, digits and ``_``).
+        frame: one row per trial.
+        config: the experiment's config (a dataclass of :mod:`~go1study.experiments.configs`, or a dict).
+        controllers: the :class:`~go1study.experiments.specs.ControllerSpec` s that ran.
+        extra: further settings to record.
+
+    The record holds the config (and its class), the controllers, fast mode, the row count and
+    :func:`provenance` (versions, git commit, whether the working tree was dirty, the time).
     """
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"frame must be a pandas DataFrame, got {type(frame).__name__}")
     path = results_path(name)
     meta = {"table": name, "notebook": RESULT_TABLES.get(name), "rows": len(frame), "columns": list(frame.columns),
-            "fast_mode": fastmode.is_fast(), "package_version": go1study.__version__,
-            "mujoco_version": mujoco.__version__, "git_commit": git_commit(),
-            "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "config": config_to_dict(config or {})}
+            "fast_mode": fastmode.is_fast(), **provenance(),
+            "config_class": type(config).__name__ if dataclasses.is_dataclass(config) else None,
+            "config": config_to_dict(config or {}), "controllers": [config_to_dict(c) for c in controllers],
+            **({"extra": config_to_dict(extra)} if extra else {})}
     atomic_write_csv(path, frame)
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path

@@ -9,9 +9,13 @@ import numpy as np
 
 from go1study import model as go1
 from go1study._validate import check_choice, check_int, check_positive, check_real
+from go1study.experiments.configs import PushTrialConfig, WalkStudyConfig
 from go1study.runner import PUSH_DIRECTIONS, Push, Scenario, Trajectory, push_along
 
-def push_time(seed: int, *, earliest_s: float = 4.0, spread_s: float = 2.0) -> float:
+#: The defaults of the functions below: one source, the configs' own defaults.
+_PUSH, _WALK = PushTrialConfig(), WalkStudyConfig()
+
+def push_time(seed: int, *, earliest_s: float = _PUSH.earliest_s, spread_s: float = _PUSH.spread_s) -> float:
     """The seed-dependent push start (s): random, but the same for every controller given the seed.
 
     Uniform in ``[earliest_s, earliest_s + spread_s]``, rounded to 0.01 s (the physics step).
@@ -31,8 +35,8 @@ def push_time(seed: int, *, earliest_s: float = 4.0, spread_s: float = 2.0) -> f
 STUDY_LOG_DT_S = 0.01
 
 
-def walk_scenario(seed: int, *, duration_s: float = 20.0, scene: go1.SceneConfig | str = "flat",
-                  command_vx_mps: float = 0.5, pushes=(), log_dt_s: float = STUDY_LOG_DT_S) -> Scenario:
+def walk_scenario(seed: int, *, duration_s: float = _WALK.duration_s, scene: go1.SceneConfig | str = "flat",
+                  command_vx_mps: float = _WALK.command_vx_mps, pushes=(), log_dt_s: float = STUDY_LOG_DT_S) -> Scenario:
     """The standardized task: walk along +x at ``command_vx_mps`` for ``duration_s`` seconds.
 
     Logged every ``log_dt_s`` (default :data:`STUDY_LOG_DT_S`, every physics step).
@@ -41,9 +45,10 @@ def walk_scenario(seed: int, *, duration_s: float = 20.0, scene: go1.SceneConfig
                     command_vx_mps=command_vx_mps, seed=seed, pushes=tuple(pushes), log_dt_s=log_dt_s)
 
 
-def push_scenario(seed: int, direction: str, *, force_n: float = 150.0, duration_push_s: float = 0.2,
-                  duration_s: float = 10.0, earliest_s: float = 4.0, spread_s: float = 2.0,
-                  after_push_s: float = 2.5, scene: go1.SceneConfig | str = "flat",
+def push_scenario(seed: int, direction: str, *, force_n: float = _PUSH.force_n,
+                  duration_push_s: float = _PUSH.duration_push_s, duration_s: float = 10.0,
+                  earliest_s: float = _PUSH.earliest_s, spread_s: float = _PUSH.spread_s,
+                  after_push_s: float = _PUSH.after_push_s, scene: go1.SceneConfig | str = "flat",
                   log_dt_s: float = STUDY_LOG_DT_S) -> Scenario:
     """The paper's push trial: walk, then one push along ``direction`` at the seed's push time.
 

@@ -75,19 +75,10 @@ def stand(label: str = "stand") -> ControllerSpec:
     return ControllerSpec("stand", label=label)
 
 
-#: Fast mode's planner: the tuned one with fewer candidates and a shorter horizon (about 1x real time
-#: on 2 cores instead of about 0.3x). It walks worse: fast-mode numbers check the pipeline, not the paper.
-FAST_PLANNER_OVERRIDES = {"n_samples": 8, "horizon_s": 0.2}
-
-
-def fast_planner() -> plannerlib.PlannerConfig:
-    """:func:`go1study.planner.tuned` with :data:`FAST_PLANNER_OVERRIDES`."""
-    return dataclasses.replace(plannerlib.tuned(), **FAST_PLANNER_OVERRIDES)
-
-
 def study_planner() -> plannerlib.PlannerConfig:
-    """The planner the study notebooks use: ``tuned()``, or :func:`fast_planner` in fast mode."""
-    return fastmode.pick(plannerlib.tuned(), fast_planner())
+    """The planner the study notebooks use: :func:`go1study.planner.tuned`, or :func:`go1study.planner.fast`
+    in fast mode."""
+    return fastmode.pick(plannerlib.tuned(), plannerlib.fast())
 
 
 def study_controllers() -> list[ControllerSpec]:

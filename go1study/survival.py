@@ -282,7 +282,8 @@ def fit_logistic(force_n, survived) -> LogisticFit:
                        separated=is_separated(force_n, survived))
 
 
-def _valid(trials: pd.DataFrame) -> pd.DataFrame:
+def valid_trials(trials: pd.DataFrame) -> pd.DataFrame:
+    """The trials that have an outcome: those that did not fail before their push (``failed_before_push``)."""
     missing = [c for c in ("force_n", "survived") if c not in trials.columns]
     if missing:
         raise ValueError(f"trials lacks columns {missing}; has {list(trials.columns)}")
@@ -332,7 +333,7 @@ def survival_curves(trials: pd.DataFrame, *, by: Sequence[str] = ("controller", 
         ``max_force_n`` and, for each probability q (in %), ``f<q>_n``, ``f<q>_low``, ``f<q>_high``
         and ``f<q>_in_grid`` (the estimate lies inside the tested forces, not extrapolated).
     """
-    trials = _valid(trials)
+    trials = valid_trials(trials)
     check_int("seed", seed, min_value=0)
     rows = []
     for key, g in trials.groupby(list(by), sort=False):
@@ -374,7 +375,7 @@ def force_difference(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
     of zero (so p < 0.05 exactly when the 95 % interval excludes zero), at a
     resolution of about ``2 / n_resamples``.
     """
-    a, b = _valid(a), _valid(b)
+    a, b = valid_trials(a), valid_trials(b)
     fa, fb = fit_logistic(a["force_n"], a["survived"].astype(bool)), fit_logistic(b["force_n"], b["survived"].astype(bool))
     diff = fa.force_at(probability) - fb.force_at(probability)
     ga, gb = _clusters(a, cluster), _clusters(b, cluster)
@@ -404,7 +405,7 @@ def force_difference(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
 
 def empirical_survival(trials: pd.DataFrame, *, by: Sequence[str] = ("controller", "direction")) -> pd.DataFrame:
     """Per group and force: ``k`` survived of ``n``, the fraction and its Wilson interval, and the skids and falls."""
-    trials = _valid(trials)
+    trials = valid_trials(trials)
     rows = []
     for key, g in trials.groupby([*by, "force_n"], sort=True):
         k, n = int(g["survived"].sum()), len(g)
@@ -427,7 +428,7 @@ def paper_procedure(trials: pd.DataFrame, *, by: Sequence[str] = ("controller", 
         was survived after the first failure). NaN where the smallest force already
         fails; the largest force where none does.
     """
-    trials = _valid(trials)
+    trials = valid_trials(trials)
     rows = []
     for key, g in trials.groupby(list(by), dropna=False, sort=True):
         g = g.sort_values("force_n")

@@ -8,7 +8,6 @@ import numpy as np
 
 from go1study import metrics
 from go1study._validate import check_positive, check_real
-from go1study.experiments.configs import PUSH_RESPONSE
 from go1study.experiments.scenarios import push_direction, trial_push
 from go1study.runner import Trajectory
 
@@ -33,6 +32,8 @@ def walk_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
     return out
 
 
+#: The push-response settings every notebook uses (the arguments of ``metrics.push_response``).
+PUSH_RESPONSE = {"band": 0.1, "smooth_s": 0.2, "window_s": 2.0, "baseline_s": 1.0}
 
 
 def _doc_section(func, heading: str) -> str:
@@ -56,6 +57,15 @@ def recovery_definitions() -> str:
     return _doc_section(recovery_summary, "Definitions")
 
 
+#: Settling bands (m/s) whose settling times every push summary also records, for the sensitivity of verdicts.
+SETTLING_BANDS_MPS = (0.05, 0.1, 0.2)
+
+
+def settling_band_column(column: str, band_mps: float) -> str:
+    """The name of settling-time ``column`` measured with band ``band_mps``: ``settling_time_s_band_0.05``."""
+    return f"{column}_band_{check_positive('band_mps', band_mps):g}"
+
+
 def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: float | None = None,
                  smooth_s: float | None = None, baseline_s: float | None = None) -> dict:
     """Push-response numbers of a trial with one push (definitions: :func:`push_definitions`).
@@ -72,6 +82,9 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
         deviation of the CoM position from its pre-push straight-line trend);
         forward: ``vx_overshoot_mps``, ``vx_settling_time_s``; ``vx_back_to_command_s``
         (settling time of vx into the band around the *command*, not the pre-push mean);
+        ``settling_window_s`` (the window, cut to the data left: a settling time at or past it
+        never settled); for each band b of :data:`SETTLING_BANDS_MPS`, ``settling_time_s_band_<b>``
+        and ``vx_settling_time_s_band_<b>``;
         ``failed_after_push`` (the paper's failure at or after the push start), ``recovered``
         (settled along the push axis and did not fail) and ``meets_push_bar`` (no failure
         in the trial, and vx back within the band of the command within the window: the
@@ -98,6 +111,13 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
     # The issues' bar: forward velocity back within the band of the *command* inside the window.
     command = float(traj.meta["scenario"]["command_vx_mps"])
     to_command = metrics.push_response(t, f["vx"], reference=command, **kw)
+    bands = {}
+    for b in SETTLING_BANDS_MPS:
+        kb = {**kw, "band": b}
+        bands[settling_band_column("settling_time_s", b)] = metrics.push_response(
+            t, f[f"v{axis}"], **kb)["settling_time_s"]
+        bands[settling_band_column("vx_settling_time_s", b)] = metrics.push_response(
+            t, f["vx"], **kb)["settling_time_s"]
     return {"direction": direction, "push_axis": axis, "push_start_s": push.start_s, "force_n": push.magnitude_n,
             "velocity_reference_mps": along["reference"],
             "velocity_overshoot_mps": along["overshoot"], "settling_time_s": along["settling_time_s"],
@@ -106,6 +126,7 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
                                                                baseline_s=cfg["baseline_s"]),
             "vx_overshoot_mps": fwd["overshoot"], "vx_settling_time_s": fwd["settling_time_s"],
             "vx_back_to_command_s": to_command["settling_time_s"],
+            "settling_window_s": window, **bands,
             "failed_after_push": failed_after, "recovered": bool(along["settled"] and not failed_after),
             "meets_push_bar": bool(to_command["settled"] and not traj.failed)}
 
@@ -152,12 +173,15 @@ def recovery_summary(traj: Trajectory, *, stable_s: float = 0.5, height_fraction
     Definitions:
 
     * **fell**: the paper's failure (a non-foot geom touches the ground) at or after the push start;
-    * **back on its feet** at the first time after the fall from which, for ``stable_s``
+    * **back on its feet** at the first time after a fall from which, for ``stable_s``
       seconds, no non-foot geom touches the ground and the trunk is at least
       ``height_fraction`` of its mean height in the second before the push;
-    * **resumed walking**: back on its feet, and over the last ``resume_window_s``
-      of the trial no non-foot contact and a mean forward velocity of at least
-      ``resume_vx_fraction`` × the command.
+    * **resumed walking**: back on its feet after its last non-foot contact, with no
+      contact from then to the end of the trial, and a mean forward velocity of at
+      least ``resume_vx_fraction`` × the command over the last ``resume_window_s`` of
+      the trial, or over the time since it stood up when that is shorter (at least
+      ``stable_s``): a brief fall late in the trial does not hide a robot that stood
+      up and walked on.
     """
     check_positive("stable_s", stable_s)
     check_real("height_fraction", height_fraction, min_value=0.0, max_value=1.0)
@@ -169,25 +193,32 @@ def recovery_summary(traj: Trajectory, *, stable_s: float = 0.5, height_fraction
     pre = (t >= push.start_s - 1.0) & (t < push.start_s)
     ref_height = float(f.loc[pre, "trunk_height"].mean()) if pre.any() else float(f["trunk_height"].iloc[0])
     fell = bool(traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= push.start_s)
-    back_at = np.nan
-    if fell:
-        ok = (~f["nonfoot_contact"].to_numpy()) & (f["trunk_height"].to_numpy() >= height_fraction * ref_height)
-        dt = float(np.median(np.diff(t)))
-        need = max(1, int(round(stable_s / dt)))
+    contact = f["nonfoot_contact"].to_numpy(bool)
+    ok = (~contact) & (f["trunk_height"].to_numpy() >= height_fraction * ref_height)
+    need = max(1, int(round(stable_s / float(np.median(np.diff(t))))))
+
+    def stands_from(start_s: float) -> float:
         run_len = 0
-        for i in np.flatnonzero(t >= traj.failure_time_s):
+        for i in np.flatnonzero(t >= start_s):
             run_len = run_len + 1 if ok[i] else 0
             if run_len >= need:
-                back_at = float(t[i - need + 1])
-                break
-    last = t >= t[-1] - resume_window_s
-    final_vx = float(f.loc[last, "vx"].mean())
-    upright_at_end = not bool(f.loc[last, "nonfoot_contact"].any())
-    resumed = bool(upright_at_end and final_vx >= resume_vx_fraction * command and (not fell or np.isfinite(back_at)))
+                return float(t[i - need + 1])
+        return np.nan
+
+    back_at = stands_from(traj.failure_time_s) if fell else np.nan
+    last_contact = float(t[np.flatnonzero(contact)[-1]]) if fell and contact.any() else np.nan
+    stood_at = stands_from(last_contact) if fell and np.isfinite(last_contact) else back_at
+    window_start = t[-1] - resume_window_s
+    if fell:
+        window_start = max(window_start, stood_at) if np.isfinite(stood_at) else np.inf
+    last = t >= window_start
+    long_enough = last.any() and (t[-1] - window_start >= stable_s - 1e-9)
+    final_vx = float(f.loc[last, "vx"].mean()) if last.any() else np.nan
+    upright = not bool(contact[last].any()) if last.any() else False
+    resumed = bool(long_enough and upright and final_vx >= resume_vx_fraction * command)
     return {"direction": push_direction(push.force_n), "force_n": push.magnitude_n, "push_start_s": push.start_s,
             "fell": fell, "fall_time_s": traj.failure_time_s if fell else np.nan,
             "back_on_feet_s": back_at, "time_to_stand_s": back_at - traj.failure_time_s if fell else np.nan,
-            "final_vx_mps": final_vx, "final_trunk_height_m": float(f.loc[last, "trunk_height"].mean()),
-            "resumed_walking": resumed, "recovered_from_fall": bool(fell and resumed)}
-
-
+            "last_contact_s": last_contact, "resume_window_start_s": float(window_start) if last.any() else np.nan,
+            "final_vx_mps": final_vx, "final_trunk_height_m": float(f.loc[last, "trunk_height"].mean())
+            if last.any() else np.nan, "resumed_walking": resumed, "recovered_from_fall": bool(fell and resumed)}

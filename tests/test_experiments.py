@@ -207,9 +207,8 @@ def test_study_planner_is_tuned_in_full_mode_and_small_in_fast_mode(monkeypatch)
     assert ex.study_planner() == planner.tuned()
     monkeypatch.setenv("GO1STUDY_FAST", "1")
     fast = ex.study_planner()
-    assert fast == ex.fast_planner()
-    for field, value in ex.FAST_PLANNER_OVERRIDES.items():
-        assert getattr(fast, field) == value
+    assert fast == planner.fast() == planner.PRESETS["fast"]()
+    assert fast.n_samples < planner.tuned().n_samples and fast.horizon_s < planner.tuned().horizon_s
     assert [s.label for s in ex.study_controllers()] == ["RL", "MPC"]
 
 
@@ -479,6 +478,34 @@ def test_write_and_read_results_roundtrip_with_a_record(cache, monkeypatch):
     assert ex.read_results_record("standardized_task") == meta and ex.read_results_record("terrain") is None
 
 
+def test_write_results_records_the_config_and_its_provenance(cache, monkeypatch):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    cfg = ex.WalkStudyConfig.fast()
+    path = ex.write_results("standardized_task", pd.DataFrame({"a": [1]}), config=cfg, controllers=[ex.stand()])
+    meta = json.loads(path.with_suffix(".meta.json").read_text())
+    assert meta["config_class"] == "WalkStudyConfig" and meta["config"]["seeds"] == [0]
+    assert meta["config"]["duration_s"] == cfg.duration_s and meta["controllers"][0]["kind"] == "stand"
+    assert {"git_commit", "git_dirty"} <= set(meta) and meta == {**meta, **ex.git_state()}
+    assert meta["python_version"].count(".") == 2 and meta["mujoco_version"] and meta["package_version"]
+    assert meta["written_at"].endswith("+00:00")
+
+
+def test_git_state_sees_a_dirty_tree(tmp_path, monkeypatch):
+    import subprocess
+
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    run = lambda *a: subprocess.run(["git", "-C", str(repo), *a], check=True, capture_output=True)  # noqa: E731
+    run("init", "-q")
+    (repo / "f.txt").write_text("one")
+    run("add", "f.txt")
+    run("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    monkeypatch.setattr(ex.results, "REPO_ROOT", repo)
+    assert ex.git_state()["git_dirty"] is False
+    (repo / "f.txt").write_text("two")
+    assert ex.git_state()["git_dirty"] is True
+
+
 def test_write_results_is_atomic(cache, monkeypatch):
     monkeypatch.setenv("GO1STUDY_FAST", "1")
     old = pd.DataFrame({"a": [1, 2]})
@@ -617,12 +644,68 @@ def test_joint_usage_summary_starts_at_the_push(cache):
 
 def test_push_study_runs_every_trial_and_counts_the_bar(cache, monkeypatch):
     monkeypatch.setenv("GO1STUDY_FAST", "1")  # results go under the cache, not data/results
-    study = ex.push_study("push_x", [ex.stand()], ["+x", "-x"], [0, 1], force_n=40.0, earliest_s=0.3,
-                          spread_s=0.1, after_push_s=0.3, progress=False)
-    assert len(study.scenarios) == 4 and len(study.trials) == 4 and len(study.trajectories) == 4
-    assert study.path.is_file() and cache in study.path.parents
-    assert set(study.trials["direction"]) == {"+x", "-x"}
+    cfg = ex.PushStudyConfig(seeds=(0, 1), directions=("+x", "-x", "+y"),
+                             push=ex.PushTrialConfig(force_n=40.0, earliest_s=0.3, spread_s=0.1, after_push_s=0.3))
+    study = ex.push_study([ex.stand()], cfg, progress=False)
+    assert len(study.scenarios) == 6 and len(study.trials) == 6 and len(study.trajectories) == 6
+    assert set(study.paths) == {"x", "y"} and all(cache in p.parents for p in study.paths.values())
+    assert set(ex.read_results("push_x")["direction"]) == {"+x", "-x"} and len(ex.read_results("push_y")) == 2
+    assert ex.read_results_record("push_y")["config"]["push"]["force_n"] == 40.0
     # Standing still never gets back to 0.5 m/s: no trial meets the bar, every one is counted.
-    table = ex.push_table(study.trials, ["+x", "-x"], ["stand"])
-    assert list(table["meets the push bar"]) == [0, 0]
-    assert list(table["n"]) == [2, 2]
+    table = ex.push_table(study.trials, ["+y", "+x", "-x"], ["stand"])
+    assert [d for d, _ in table.index] == ["+y", "+x", "-x"]
+    assert list(table["meets the push bar"]) == [0, 0, 0]
+    assert list(table["n"]) == [2, 2, 2]
+
+
+# ---------------------------------------------------------------- experiment configs
+CONFIG_CLASSES = [ex.PushTrialConfig, ex.VideoConfig, ex.WalkStudyConfig, ex.PushStudyConfig, ex.MaxPushConfig,
+                  ex.CotConfig, ex.TerrainConfig, ex.RecoveryConfig]
+
+
+@pytest.mark.parametrize("cls", CONFIG_CLASSES, ids=lambda c: c.__name__)
+def test_configs_have_paper_and_fast_presets_picked_by_fast_mode(cls, monkeypatch):
+    paper, fast = cls.paper(), cls.fast()
+    assert paper == cls() and fast != paper
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        paper.__setattr__(dataclasses.fields(cls)[0].name, None)
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    assert cls.study() == fast
+    monkeypatch.delenv("GO1STUDY_FAST")
+    assert cls.study() == paper
+
+
+def test_function_defaults_come_from_the_configs():
+    import inspect
+
+    push = ex.PushTrialConfig()
+    scenario = inspect.signature(ex.push_scenario).parameters
+    for name in ("force_n", "duration_push_s", "earliest_s", "spread_s", "after_push_s"):
+        assert scenario[name].default == getattr(push, name), name
+    search = inspect.signature(ex.max_push_force).parameters
+    for name, value in ex.MaxPushConfig().search_kwargs().items():
+        assert search[name].default == value, name
+    assert ex.PushStudyConfig().band_mps == ex.PUSH_RESPONSE["band"]
+    assert ex.push_scenario(0, "+x", duration_s=0.0).duration_s == pytest.approx(
+        ex.push_time(0) + push.duration_push_s + push.after_push_s)
+
+
+@pytest.mark.parametrize("cls, field, value, match", [
+    (ex.PushStudyConfig, "seeds", (), "PushStudyConfig.seeds"),
+    (ex.PushStudyConfig, "directions", "+x", "PushStudyConfig.directions"),
+    (ex.PushStudyConfig, "directions", ("up",), "PushStudyConfig.directions"),
+    (ex.MaxPushConfig, "hi_n", 0.0, "MaxPushConfig.hi_n"),
+    (ex.WalkStudyConfig, "warmup_s", 30.0, "WalkStudyConfig.warmup_s"),
+    (ex.RecoveryConfig, "fall_direction", "z", "RecoveryConfig.fall_direction"),
+    (ex.PushTrialConfig, "after_push_s", 0.0, "PushTrialConfig.after_push_s"),
+    (ex.VideoConfig, "width", 4, "VideoConfig.width"),
+])
+def test_configs_reject_bad_values_naming_the_field(cls, field, value, match):
+    with pytest.raises(ValueError, match=match):
+        cls(**{field: value})
+
+
+def test_terrain_scenes_and_max_push_search_follow_their_fields():
+    cfg = ex.TerrainConfig(slippery_friction=0.15)
+    assert cfg.scenes()["slippery"].foot_friction == 0.15 and set(cfg.scenes()) == {"flat", "slippery", "uneven"}
+    assert ex.MaxPushConfig(tol_n=5.0).search_kwargs()["tol_n"] == 5.0

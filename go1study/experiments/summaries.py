@@ -8,6 +8,7 @@ import numpy as np
 
 from go1study import metrics
 from go1study._validate import check_positive, check_real
+from go1study.experiments.configs import PUSH_RESPONSE
 from go1study.experiments.scenarios import push_direction, trial_push
 from go1study.runner import Trajectory
 
@@ -32,8 +33,6 @@ def walk_summary(traj: Trajectory, *, after_s: float = 2.0) -> dict:
     return out
 
 
-#: The push-response settings every notebook uses (the arguments of ``metrics.push_response``).
-PUSH_RESPONSE = {"band": 0.1, "smooth_s": 0.2, "window_s": 2.0, "baseline_s": 1.0}
 
 
 def _doc_section(func, heading: str) -> str:

@@ -35,3 +35,20 @@ def test_check_evaluation_seeds_names_the_table_and_the_seeds():
         seeds.check_evaluation_seeds(pd.DataFrame({"x": [1]}))
     with pytest.raises(ValueError, match="1 non-evaluation"):
         seeds.check_evaluation_seeds([100, 42])
+
+
+def test_write_results_refuses_tuning_seeds_in_full_mode(tmp_path, monkeypatch):
+    from go1study.experiments import results
+
+    monkeypatch.setattr(results, "RESULTS_DIR", tmp_path / "results")
+    monkeypatch.setenv("GO1STUDY_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("GO1STUDY_FAST", raising=False)
+    tuned = pd.DataFrame({"controller": ["RL"], "seed": [3]})
+    with pytest.raises(ValueError, match="results table 'push_x': seed holds 1 non-evaluation"):
+        results.write_results("push_x", tuned)
+    assert not (tmp_path / "results" / "push_x.csv").exists()
+    assert results.write_results("push_x", tuned.assign(seed=100)).is_file()
+    assert results.write_results("push_x", tuned, evaluation_seeds=False).is_file()  # a tuning table
+    monkeypatch.setenv("GO1STUDY_FAST", "1")  # a smoke run only warns
+    with pytest.warns(UserWarning, match="non-evaluation"):
+        results.write_results("push_x", tuned)

@@ -9,6 +9,7 @@ import json
 import platform
 import re
 import subprocess
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -16,7 +17,7 @@ import mujoco
 import pandas as pd
 
 import go1study
-from go1study import fastmode
+from go1study import fastmode, seeds
 from go1study.io import atomic_write_csv, atomic_write_text, config_to_dict
 from go1study.paths import REPO_ROOT, RESULTS_DIR, cache_dir
 from go1study.runner import git_commit
@@ -28,6 +29,7 @@ RESULT_TABLES = {
     "push_y": "06_push_y",
     "max_push": "07_max_push",
     "max_push_probes": "07_max_push",
+    "max_push_curve": "07_max_push",
     "cost_of_transport": "08_cost_of_transport",
     "terrain": "09_terrain",
     "failure_recovery": "10_failure_recovery",
@@ -68,7 +70,7 @@ def provenance() -> dict:
 
 
 def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: Sequence = (),
-                  extra: dict | None = None) -> Path:
+                  extra: dict | None = None, evaluation_seeds: bool = True) -> Path:
     """Write a tidy per-trial table atomically, with a ``<name>.meta.json`` record beside it.
 
     Args:
@@ -77,6 +79,9 @@ def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: S
         config: the experiment's config (a dataclass of :mod:`~go1study.experiments.configs`, or a dict).
         controllers: the :class:`~go1study.experiments.specs.ControllerSpec` s that ran.
         extra: further settings to record.
+        evaluation_seeds: a ``seed`` column must hold evaluation seeds only
+            (:func:`go1study.seeds.check_evaluation_seeds`): a full-mode table that does not
+            raises ``ValueError``; in fast mode, a smoke run, it warns. False for tuning tables.
 
     The record holds the config (and its class), the controllers, fast mode, the row count and
     :func:`provenance` (versions, git commit, whether the working tree was dirty, the time).
@@ -84,6 +89,13 @@ def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: S
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"frame must be a pandas DataFrame, got {type(frame).__name__}")
     path = results_path(name)
+    if evaluation_seeds and "seed" in frame.columns:
+        try:
+            seeds.check_evaluation_seeds(frame, name=f"results table {name!r}")
+        except ValueError as err:
+            if not fastmode.is_fast():
+                raise
+            warnings.warn(str(err), stacklevel=2)
     meta = {"table": name, "notebook": RESULT_TABLES.get(name), "rows": len(frame), "columns": list(frame.columns),
             "fast_mode": fastmode.is_fast(), **provenance(),
             "config_class": type(config).__name__ if dataclasses.is_dataclass(config) else None,

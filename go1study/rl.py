@@ -85,7 +85,7 @@ class PPOConfig:
     def __post_init__(self):
         check_int("PPOConfig.total_timesteps", self.total_timesteps, min_value=1)
         check_int("PPOConfig.n_envs", self.n_envs, min_value=1, max_value=256)
-        check_choice("PPOConfig.vec_env", self.vec_env, ("dummy", "workers", "subproc"))
+        check_choice("PPOConfig.vec_env", self.vec_env, ("dummy", "workers", "batched", "subproc"))
         check_int("PPOConfig.n_workers", self.n_workers, min_value=0, max_value=self.n_envs)
         check_positive("PPOConfig.learning_rate", self.learning_rate)
         check_int("PPOConfig.n_steps", self.n_steps, min_value=2)
@@ -157,25 +157,31 @@ PRESETS = {"paper": paper, "tuned": tuned}
 # Training
 # --------------------------------------------------------------------------------------
 def worker_count(cfg: PPOConfig) -> int:
-    """Worker processes ``cfg`` trains with under ``vec_env="workers"``: ``n_workers``, or one per core."""
+    """Worker processes ``cfg`` trains with under ``vec_env="workers"`` or ``"batched"``: ``n_workers``, or
+    one per core."""
     n = cfg.n_workers or (os.cpu_count() or 1)
     return max(1, min(n, cfg.n_envs))
 
 
 def _make_vec_env(cfg: PPOConfig):
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
-    kwargs = {}
-    if cfg.vec_env == "workers":
-        from go1study.vecenv import WorkerVecEnv
+    if cfg.vec_env == "batched":
+        from go1study import batchenv
 
-        cls = WorkerVecEnv
-        kwargs["n_workers"] = worker_count(cfg)
+        venv = VecMonitor(batchenv.make(cfg.env, cfg.n_envs, n_workers=worker_count(cfg), seed=cfg.seed))
     else:
-        cls = DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv
-    venv = make_vec_env(go1env.Go1WalkEnv, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=cls,
-                        env_kwargs={"config": cfg.env}, vec_env_kwargs=kwargs)
+        kwargs = {}
+        if cfg.vec_env == "workers":
+            from go1study.vecenv import WorkerVecEnv
+
+            cls = WorkerVecEnv
+            kwargs["n_workers"] = worker_count(cfg)
+        else:
+            cls = DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv
+        venv = make_vec_env(go1env.Go1WalkEnv, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=cls,
+                            env_kwargs={"config": cfg.env}, vec_env_kwargs=kwargs)
     if cfg.normalize_obs or cfg.normalize_reward:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
                             gamma=cfg.gamma, clip_obs=10.0)

@@ -60,7 +60,8 @@ def _serve(venv: DummyVecEnv, cmd: str, data):
 
 def _worker(remote, parent_remote, env_fns_wrapper) -> None:
     parent_remote.close()
-    venv = DummyVecEnv(env_fns_wrapper.var)
+    share_cls, env_fns = env_fns_wrapper.var
+    venv = share_cls(env_fns)
     try:
         while True:
             try:
@@ -81,8 +82,8 @@ class _Here:
     ``send`` keeps the command, ``recv`` runs it. Receiving from it first lets the training
     process step its own share while the workers step theirs."""
 
-    def __init__(self, env_fns):
-        self.venv = DummyVecEnv(env_fns)
+    def __init__(self, env_fns, share_cls=DummyVecEnv):
+        self.venv = share_cls(env_fns)
         self._pending = None
 
     def send(self, message) -> None:
@@ -125,23 +126,25 @@ class WorkerVecEnv(VecEnv):
             ``DummyVecEnv``); one per core is the point.
         start_method: multiprocessing start method; ``forkserver`` where available (safe
             beside torch's threads), else ``spawn``.
+        share_cls: builds one share's vectorized env from its slice of ``env_fns`` (default
+            ``DummyVecEnv``; :func:`go1study.batchenv.make` passes one that steps the share in C).
     """
 
-    def __init__(self, env_fns, n_workers=2, start_method=None):
+    def __init__(self, env_fns, n_workers=2, start_method=None, share_cls=DummyVecEnv):
         env_fns = list(env_fns)
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one env factory, got an empty list")
         self.shares = split(len(env_fns), n_workers)
         self.waiting, self.closed = False, False
         self.processes = []
-        self.remotes: list = [_Here([env_fns[i] for i in self.shares[0]])]
+        self.remotes: list = [_Here([env_fns[i] for i in self.shares[0]], share_cls)]
         if len(self.shares) > 1:
             if start_method is None:
                 start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
             ctx = mp.get_context(start_method)
             for share in self.shares[1:]:
                 remote, work_remote = ctx.Pipe()
-                fns = CloudpickleWrapper([env_fns[i] for i in share])
+                fns = CloudpickleWrapper((share_cls, [env_fns[i] for i in share]))
                 proc = ctx.Process(target=_worker, args=(work_remote, remote, fns), daemon=True)
                 proc.start()
                 work_remote.close()

@@ -42,7 +42,8 @@ def test_max_push_curve_runs_the_design_and_classifies_each_trial(stride_robot):
     design = survival.curve_design({("A", "+x"): survival.force_grid(100, 400, 7)}, seeds,
                                    policy_seeds={"A": [0, 1]})
     specs = {("A", 0): ex.stand("A"), ("A", 1): ex.stand("A")}
-    table = pushcurve.max_push_curve(specs, design, earliest_s=1.0, spread_s=0.0, progress=False)
+    config = pushcurve.PushCurveConfig(push=ex.PushTrialConfig(earliest_s=1.0, spread_s=0.0))
+    table = pushcurve.max_push_curve(specs, config, design=design, progress=False)
     assert len(table) == len(design) == len(stride_robot) == 2 * 7 * 3
     assert set(survival.DESIGN_COLUMNS + survival.OUTCOME_COLUMNS) <= set(table.columns)
     by_force = table.groupby("force_n")[list(survival.OUTCOME_COLUMNS)].all()
@@ -55,8 +56,25 @@ def test_max_push_curve_runs_the_design_and_classifies_each_trial(stride_robot):
 def test_max_push_curve_checks_its_inputs(stride_robot):
     design = survival.curve_design({("A", "+x"): survival.force_grid(100, 400, 5)}, (100,))
     with pytest.raises(ValueError, match="controllers holds"):
-        pushcurve.max_push_curve({"B": ex.stand("B")}, design, progress=False)
-    with pytest.raises(ValueError, match="within_s"):
-        pushcurve.max_push_curve({"A": ex.stand("A")}, design, after_push_s=1.0, progress=False)
+        pushcurve.max_push_curve({"B": ex.stand("B")}, design=design, progress=False)
     with pytest.raises(ValueError, match="curve_design"):
-        pushcurve.max_push_curve({"A": ex.stand("A")}, design.drop(columns="seed"), progress=False)
+        pushcurve.max_push_curve({"A": ex.stand("A")}, design=design.drop(columns="seed"), progress=False)
+
+
+def test_push_curve_config_builds_grids_around_the_prior_over_evaluation_seeds(monkeypatch):
+    cfg = pushcurve.PushCurveConfig()
+    grids = cfg.grids(["RL", "MPC"])
+    assert len(grids) == 8 and all(len(f) == 7 for f in grids.values())
+    assert grids["MPC", "+x"][0] < 260 < grids["MPC", "+x"][-1] and grids["RL", "-x"][-1] >= 950 * 2 - 10
+    design = cfg.design(["RL", "MPC"], {"RL": (0, 1, 2)})
+    assert design["seed"].min() == 100 and design.groupby("controller")["seed"].nunique().min() == 10
+    assert design.loc[design["controller"] == "RL", "policy_seed"].nunique() == 3
+    with pytest.raises(ValueError, match="non-evaluation"):
+        pushcurve.PushCurveConfig(seeds=(0, 1))
+    with pytest.raises(ValueError, match="within_s"):
+        pushcurve.PushCurveConfig(push=ex.PushTrialConfig(after_push_s=1.0))
+    with pytest.raises(ValueError, match="no force for"):
+        cfg.grids(["PD"])
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    fast = pushcurve.PushCurveConfig.study()
+    assert fast.seeds == (100,) and fast.push.after_push_s >= fast.rule.within_s

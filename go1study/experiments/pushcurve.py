@@ -20,6 +20,7 @@ from go1study._validate import check_int, check_positive, check_real
 from go1study.experiments import trials
 from go1study.experiments.claims import PAPER
 from go1study.experiments.configs import PushTrialConfig, _check_directions, _Presets
+from go1study.experiments.scenarios import push_scenario
 from go1study.experiments.specs import ControllerSpec
 from go1study.runner import PUSH_DIRECTIONS
 
@@ -118,7 +119,10 @@ def max_push_curve(controllers: Mapping, config: PushCurveConfig | None = None, 
     out = []
     for r in it:
         spec = _spec_for(controllers, r["controller"], r["policy_seed"])
-        sc = config.push.scenario(int(r["seed"]), r["direction"], force_n=float(r["force_n"]))
+        p = config.push
+        sc = push_scenario(int(r["seed"]), r["direction"], force_n=float(r["force_n"]),
+                           duration_push_s=p.duration_push_s, duration_s=0.0, earliest_s=p.earliest_s,
+                           spread_s=p.spread_s, after_push_s=p.after_push_s)
         traj = trials.run_cached(spec, sc)
         outcome = survival.classify_trial(traj, config.rule)
         outcome.pop("force_n")

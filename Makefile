@@ -2,10 +2,13 @@
 #
 #   make venv    create .venv and install the pinned dependencies (torch first)
 #   make test    the test suite and every notebook in fast mode (GO1STUDY_FAST=1)
-#   make study   every notebook in full mode, in order; executed copies go to outputs/notebooks/
+#   make study   every notebook in full mode, in order; executed copies go to outputs/notebooks/,
+#                each notebook's wall time to outputs/study_times.csv; then builds the book
+#   make book    the reader's edition: a static HTML site of the executed notebooks in outputs/book/
 #   make bench   env steps/s through Gymnasium against raw mj_step
 #
-# `make study FAST=1` runs the whole study in fast mode (a smoke run of the full pipeline).
+# `make study FAST=1` runs the whole study in fast mode (a smoke run of the full pipeline); its
+# executed notebooks, times and site go to outputs/notebooks_fast/, study_times_fast.csv, book_fast/.
 
 SHELL := /bin/bash
 .SHELLFLAGS := -euo pipefail -c
@@ -20,10 +23,12 @@ TORCH := $(shell sed -n 's/^[[:space:]]*"\(torch==[^"]*\)".*/\1/p' pyproject.tom
 
 NOTEBOOK_SRC := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
 NOTEBOOKS := $(NOTEBOOK_SRC:.py=.ipynb)
-STUDY_OUT := outputs/notebooks
 FAST ?=
+STUDY_OUT := outputs/notebooks$(if $(FAST),_fast)
+STUDY_TIMES := outputs/study_times$(if $(FAST),_fast).csv
+BOOK_OUT := outputs/book$(if $(FAST),_fast)
 
-.PHONY: venv test study bench notebooks clean
+.PHONY: venv test study book bench notebooks clean
 
 venv: $(STAMP)
 
@@ -32,7 +37,7 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install "$(TORCH)"
-	$(PY) -m pip install -e '.[tune,cluster]'
+	$(PY) -m pip install -e '.[tune,cluster,book]'
 	touch $@
 
 # The jupytext py:percent files are the source; the .ipynb files are built (and ignored by git).
@@ -48,15 +53,26 @@ test: $(STAMP) $(NOTEBOOKS)
 # copy is written to outputs/notebooks/ (the output path is relative to the notebook's folder).
 study: $(STAMP) $(NOTEBOOKS)
 	mkdir -p $(STUDY_OUT)
+	@echo "notebook,wall_s" > $(STUDY_TIMES).tmp
 	@for nb in $(NOTEBOOKS); do \
 	  start=$$(date +%s); echo "== $$nb: started $$(date +%H:%M:%S)"; \
 	  GO1STUDY_FAST=$(FAST) $(VENV)/bin/jupyter-execute --output='../$(STUDY_OUT)/{notebook_name}' $$nb; \
-	  echo "== $$nb: done in $$(( $$(date +%s) - start )) s"; \
+	  wall=$$(( $$(date +%s) - start )); echo "== $$nb: done in $$wall s"; \
+	  echo "$$(basename $$nb .ipynb),$$wall" >> $(STUDY_TIMES).tmp; \
 	done
-	@echo "executed notebooks are in $(STUDY_OUT)/"
+	@mv $(STUDY_TIMES).tmp $(STUDY_TIMES)
+	@echo "executed notebooks are in $(STUDY_OUT)/; wall time of each (also in $(STUDY_TIMES)):"
+	@awk -F, 'NR == 1 { print "| notebook | wall time |"; print "| --- | --- |"; next } \
+	  { printf "| %s | %d s (%.1f min) |\n", $$1, $$2, $$2 / 60; total += $$2 } \
+	  END { printf "| total | %d s (%.1f min) |\n", total, total / 60 }' $(STUDY_TIMES)
+	@$(MAKE) --no-print-directory book
+
+# The reader's edition (go1study/book.py) from the executed notebooks of the last `make study`.
+book: $(STAMP)
+	GO1STUDY_FAST=$(FAST) $(PY) -m go1study.book build --notebooks $(STUDY_OUT) --out $(BOOK_OUT)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_env.py
 
 clean:
-	rm -rf notebooks/*.ipynb $(STUDY_OUT) .pytest_cache
+	rm -rf notebooks/*.ipynb outputs/notebooks outputs/notebooks_fast outputs/book outputs/book_fast .pytest_cache

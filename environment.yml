@@ -32,5 +32,8 @@ dependencies:
       # the [cluster] extra
       - dask==2026.8.0
       - distributed==2026.8.0
+      # the [book] extra
+      - nbconvert==7.17.2
+      - playwright==1.65.2
       # the package itself, editable
       - -e .

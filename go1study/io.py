@@ -17,12 +17,12 @@ from typing import Any
 import pandas as pd
 
 
-def _atomic_write(path: Path, write) -> Path:
+def _atomic_write(path: Path, write, *, binary: bool = False) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
+        with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="")) as fh:
             write(fh)
         os.replace(tmp, path)
     except BaseException:
@@ -34,6 +34,11 @@ def _atomic_write(path: Path, write) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically."""
     return _atomic_write(Path(path), lambda fh: fh.write(text))
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` (an image, say) to ``path`` atomically."""
+    return _atomic_write(Path(path), lambda fh: fh.write(data), binary=True)
 
 
 def atomic_write_csv(path: str | Path, frame: pd.DataFrame) -> Path:

@@ -69,7 +69,11 @@ def test_makefile_installs_the_pinned_torch_before_the_rest():
     assert out.stdout.strip() == torch_pin
     recipe = text[text.index("$(STAMP):"):]
     assert '$(PY) -m pip install "$(TORCH)"' in recipe
-    assert recipe.index("$(TORCH)") < recipe.index("-e '.[tune,cluster]'")
+    editable = re.search(r"-e '\.\[([a-z,]+)\]'", recipe)
+    assert editable, "the venv recipe must install the package with its extras: pip install -e '.[...]'"
+    assert recipe.index("$(TORCH)") < editable.start()
+    extras = set(editable.group(1).split(","))
+    assert {"tune", "book"} <= extras <= set(_pyproject()["project"]["optional-dependencies"])
     assert torch_pin.startswith("torch==2.13.0")
 
 
@@ -86,7 +90,9 @@ def test_ci_runs_the_readme_test_command():
     assert script.startswith("#!/usr/bin/env bash") and "set -euo pipefail" in script
     commands = [line.strip() for line in script.splitlines()
                 if line.strip() and not line.strip().startswith(("#", "set ", "cd "))]
-    assert commands == ["make test"]
+    # Before it, only the installs of system packages that tests need (Chromium for the browser test).
+    assert commands[-1] == "make test"
+    assert [c for c in commands if c.split()[0] == "make"] == ["make test"]
 
 
 NOTEBOOKS = sorted(paths.NOTEBOOK_DIR.glob("[0-9][0-9]_*.py"))

@@ -17,8 +17,8 @@ probability against force:
   falls are completely separated by force (the plain maximum-likelihood slope is
   then infinite); :func:`survival_curves` adds the forces at 50 % and 90 %
   survival with cluster-bootstrap 95 % intervals (resampling seeds);
-* :func:`force_difference`: one controller's 50 % force minus another's, with
-  its bootstrap interval and p-value;
+* :func:`force_difference` (and :func:`force_comparison`): one controller's 50 % force
+  minus another's, with its bootstrap interval and p-value;
 * :func:`paper_procedure`: the paper's own estimate from the same trials (raise
   the force until the robot falls), kept as a second, documented number;
 * :func:`plot_survival_curves`: the curves with the paper's values marked.
@@ -212,30 +212,35 @@ def _aggregate(force_n, survived) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _firth(z, k, n, *, iterations: int = 100, penalize: bool = True) -> np.ndarray:
-    """Newton steps (halved while the penalized likelihood does not increase) on grouped binomial data."""
-    X = np.column_stack([np.ones_like(z), z])
+    """Newton steps (halved while the penalized likelihood does not increase) on grouped binomial data.
+
+    The model has two parameters, so the Fisher information is a 2×2 matrix, inverted in closed form.
+    """
+    def info(beta):
+        p = expit(beta[0] + beta[1] * z)
+        w = n * p * (1 - p)
+        a, b, c = w.sum(), (w * z).sum(), (w * z * z).sum()
+        return p, w, a, b, c, a * c - b * b
 
     def objective(beta):
-        eta = X @ beta
+        eta = beta[0] + beta[1] * z
         ll = float(np.sum(k * log_expit(eta) + (n - k) * log_expit(-eta)))
         if penalize:
-            w = n * expit(eta) * expit(-eta)
-            sign, logdet = np.linalg.slogdet(X.T @ (w[:, None] * X))
-            ll += 0.5 * logdet if sign > 0 else -np.inf
+            det = info(beta)[-1]
+            ll += 0.5 * math.log(det) if det > 0 else -math.inf
         return ll
 
     beta = np.zeros(2)
     current = objective(beta)
     for _ in range(iterations):
-        p = expit(X @ beta)
-        w = n * p * (1 - p)
-        info = X.T @ (w[:, None] * X)
-        inv = np.linalg.pinv(info)
+        p, w, a, b, c, det = info(beta)
+        if not det > 0:
+            break
         resid = k - n * p
         if penalize:
-            h = w * np.einsum("ij,jk,ik->i", X, inv, X)
-            resid = resid + h * (0.5 - p)
-        step = inv @ (X.T @ resid)
+            resid = resid + w * (c - 2 * b * z + a * z * z) / det * (0.5 - p)  # hat-matrix diagonal × (1/2 − p)
+        u0, u1 = resid.sum(), (resid * z).sum()
+        step = np.array([c * u0 - b * u1, a * u1 - b * u0]) / det
         for _ in range(30):
             value = objective(beta + step)
             if value >= current - 1e-12:
@@ -372,35 +377,51 @@ def force_difference(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
     Both sides are resampled by cluster, each on its own (``scipy.stats.bootstrap``
     with two samples, percentile interval, seeded). The p-value inverts the
     interval: twice the smaller share of resampled differences on either side
-    of zero (so p < 0.05 exactly when the 95 % interval excludes zero), at a
-    resolution of about ``2 / n_resamples``.
+    of zero (so p < 0.05 exactly when the 95 % interval excludes zero), no smaller
+    than ``1 / (n_resamples + 1)``. :func:`force_comparison` also gives each side's interval.
+    """
+    return force_comparison(a, b, probability=probability, cluster=cluster, seed=seed, n_resamples=n_resamples,
+                            confidence=confidence)[0]
+
+
+def force_comparison(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0.5,
+                     cluster: Sequence[str] = ("policy_seed", "seed"), seed: int = 0,
+                     n_resamples: int = N_RESAMPLES, confidence: float = statslib.CONFIDENCE):
+    """:func:`force_difference` and, from the same resamples, each side's force with its interval.
+
+    Returns:
+        ``(comparison, (force_a, low_a, high_a), (force_b, low_b, high_b))``.
     """
     a, b = valid_trials(a), valid_trials(b)
     fa, fb = fit_logistic(a["force_n"], a["survived"].astype(bool)), fit_logistic(b["force_n"], b["survived"].astype(bool))
-    diff = fa.force_at(probability) - fb.force_at(probability)
+    ea, eb = fa.force_at(probability), fb.force_at(probability)
     ga, gb = _clusters(a, cluster), _clusters(b, cluster)
-    base = dict(test_name=f"cluster bootstrap of the {round(100 * probability)} % force", diff=float(diff),
+    base = dict(test_name=f"cluster bootstrap of the {round(100 * probability)} % force", diff=float(ea - eb),
                 n_a=len(ga), n_b=len(gb))
     if len(ga) < 2 or len(gb) < 2:
-        return statslib.Comparison(ci_low=np.nan, ci_high=np.nan, p_value=np.nan,
-                                   note="fewer than two seeds on a side: no interval", **base)
+        return (statslib.Comparison(ci_low=np.nan, ci_high=np.nan, p_value=np.nan,
+                                    note="fewer than two seeds on a side: no interval", **base),
+                (ea, np.nan, np.nan), (eb, np.nan, np.nan))
     sa, sb = _resampled_forces(ga, [probability]), _resampled_forces(gb, [probability])
 
     def statistic(ia, ib):
-        return float(sa(ia)[0] - sb(ib)[0])
+        x, y = float(sa(ia)[0]), float(sb(ib)[0])
+        return np.array([x, y, x - y])
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = st.bootstrap((np.arange(len(ga)), np.arange(len(gb))), statistic, vectorized=False,
                            n_resamples=n_resamples, method="percentile", confidence_level=confidence,
                            rng=np.random.default_rng(seed))
-    dist = res.bootstrap_distribution
+    lo, hi = res.confidence_interval.low, res.confidence_interval.high
+    dist = res.bootstrap_distribution[2]
     dist = dist[~np.isnan(dist)]
     p = min(1.0, 2 * min(np.mean(dist <= 0), np.mean(dist >= 0))) if len(dist) else np.nan
     p = max(p, 1.0 / (len(dist) + 1)) if len(dist) else p
     notes = [f"{side} fit separated (Firth)" for side, fit in (("a", fa), ("b", fb)) if fit.separated]
-    return statslib.Comparison(ci_low=float(res.confidence_interval.low), ci_high=float(res.confidence_interval.high),
-                               p_value=float(p), note="; ".join(notes), **base)
+    cmp = statslib.Comparison(ci_low=float(lo[2]), ci_high=float(hi[2]), p_value=float(p), note="; ".join(notes),
+                              **base)
+    return cmp, (ea, float(lo[0]), float(hi[0])), (eb, float(lo[1]), float(hi[1]))
 
 
 def empirical_survival(trials: pd.DataFrame, *, by: Sequence[str] = ("controller", "direction")) -> pd.DataFrame:

@@ -2,7 +2,7 @@
 
 Each executed notebook becomes one page through nbconvert's HTML exporter (its ``lab`` template):
 code, printed numbers, figures (embedded PNGs) and mediapy's videos (base64 ``<video>``) as they
-ran; cells tagged ``solution`` fold into a ``<details>`` section. The index page holds the paper's
+ran; cells tagged ``solution`` fold into a ``<details>`` section (one per run of such cells). The index page holds the paper's
 claims beside ours (``claims.csv``) and the headline figure. Pages load nothing from the network,
 except MathJax on a page whose markdown has a formula.
 
@@ -41,21 +41,17 @@ _DIRECTIONS = ("+x", "-x", "+y", "-y")
 _MATH = re.compile(r"\$\$.+?\$\$|(?<![\\$])\$[^$\s][^$\n]*\$", re.S)
 
 # The lab template without require.js (nothing here needs it) and with MathJax only where needed.
-_PAGE_TEMPLATE = f"""{{%- extends 'index.html.j2' -%}}
-{{%- block html_head_js_requirejs -%}}{{%- endblock html_head_js_requirejs -%}}
-{{%- block html_head_js_mathjax -%}}{{%- if resources.book_math -%}}{{{{ super() }}}}{{%- endif -%}}{{%- endblock html_head_js_mathjax -%}}
-{{%- block html_head_css -%}}<style>{{{{ resources.book_css }}}}</style>{{%- endblock html_head_css -%}}
-{{%- block body_header -%}}{{{{ super() }}}}{{{{ resources.book_nav }}}}{{%- endblock body_header -%}}
-{{% block body_footer %}}{{{{ resources.book_nav }}}}{{{{ super() }}}}{{% endblock body_footer %}}
-{{% block any_cell %}}
-{{%- if '{SOLUTION_TAG}' in cell.metadata.get('tags', []) -%}}
-<details class="book-solution"><summary>Solution</summary>
-{{{{ super() }}}}
-</details>
-{{%- else -%}}
-{{{{ super() }}}}
-{{%- endif -%}}
-{{% endblock any_cell %}}
+_PAGE_TEMPLATE = """{%- extends 'index.html.j2' -%}
+{%- block html_head_js_requirejs -%}{%- endblock html_head_js_requirejs -%}
+{%- block html_head_js_mathjax -%}{%- if resources.book_math -%}{{ super() }}{%- endif -%}{%- endblock html_head_js_mathjax -%}
+{%- block html_head_css -%}<style>{{ resources.book_css }}</style>{%- endblock html_head_css -%}
+{%- block body_header -%}{{ super() }}{{ resources.book_nav }}{%- endblock body_header -%}
+{% block body_footer %}{{ resources.book_nav }}{{ super() }}{% endblock body_footer %}
+{% block any_cell %}
+{%- if cell is solution and loop.previtem is not solution -%}<details class="book-solution"><summary>Solution</summary>{%- endif -%}
+{{ super() }}
+{%- if cell is solution and loop.nextitem is not solution -%}</details>{%- endif -%}
+{% endblock any_cell %}
 """
 _CSS = """
 .book-nav { display: flex; gap: 1.5em; padding: 0.6em 1em; font-family: sans-serif; border-bottom: 1px solid #ddd; }
@@ -265,12 +261,19 @@ def has_math(nb) -> bool:
     return any(cell.cell_type == "markdown" and _MATH.search(cell.source) for cell in nb.cells)
 
 
+def is_solution(cell) -> bool:
+    """Whether a notebook cell is tagged :data:`SOLUTION_TAG` (False for a missing cell)."""
+    return cell is not None and hasattr(cell, "metadata") and SOLUTION_TAG in cell.metadata.get("tags", [])
+
+
 def _exporter():
     from jinja2 import DictLoader
     from nbconvert import HTMLExporter
 
-    return HTMLExporter(template_name="lab", extra_loaders=[DictLoader({"book.html.j2": _PAGE_TEMPLATE})],
-                        template_file="book.html.j2")
+    exporter = HTMLExporter(template_name="lab", extra_loaders=[DictLoader({"book.html.j2": _PAGE_TEMPLATE})],
+                            template_file="book.html.j2")
+    exporter.environment.tests["solution"] = is_solution
+    return exporter
 
 
 def notebook_page(nb, *, nav_html: str = "", exporter=None) -> str:
@@ -350,7 +353,11 @@ def main(argv: list[str] | None = None) -> int:
             args.results = results_dir()
         config = BookConfig(notebooks_dir=args.notebooks, out_dir=args.out, results_dir=args.results,
                             fast=fastmode.is_fast())
-        written = build_book(config)
+        try:
+            written = build_book(config)
+        except ValueError as err:
+            print(f"go1study.book: {err}", file=sys.stderr)
+            return 2
         print(f"wrote {len(written)} pages to {config.out_dir}/ (open {config.out_dir / 'index.html'})")
         return 0
     if args.check:

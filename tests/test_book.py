@@ -107,6 +107,8 @@ def _executed_notebook():
             "display_data", data={"text/html": video, "text/plain": "<IPython.core.display.HTML object>"})]),
         v4.new_markdown_cell("## Try it\n\n1. Double the push."),
         v4.new_markdown_cell("The robot falls: SOLUTION-TEXT.", metadata={"tags": ["solution"]}),
+        v4.new_code_cell("print('SOLUTION-CODE')", metadata={"tags": ["solution"]}),
+        v4.new_markdown_cell("## AFTER-THE-SOLUTION"),
     ]
     return v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
                                                                  "language": "python"}})
@@ -115,8 +117,10 @@ def _executed_notebook():
 def test_a_page_folds_solution_cells_and_loads_nothing_from_the_network():
     page = book.notebook_page(_executed_notebook(), nav_html='<nav class="book-nav">NAV</nav>')
     start = page.index('<details class="book-solution">')
-    assert page.index("SOLUTION-TEXT") > start and page.index("</details>", start) > page.index("SOLUTION-TEXT")
-    assert page.count("<details") == 1 and page.count("NAV") == 2
+    end = page.index("</details>", start)
+    assert start < page.index("SOLUTION-TEXT") < page.index("SOLUTION-CODE") < end < page.index("AFTER-THE-SOLUTION")
+    assert page.index("Try it") < start
+    assert page.count("<details") == 1 and page.count("NAV") == 2  # one section for consecutive solution cells
     assert "<video" in page and "data:video/mp4;base64," in page and "data:image/png;base64," in page
     assert "require.js" not in page and "mathjax" not in page.lower()
     assert 'src="http' not in page and "import(\"http" not in page.split("jp-Mermaid")[0]
@@ -133,6 +137,13 @@ def test_build_book_needs_executed_notebooks(tmp_path):
         book.build_book(book.BookConfig(notebooks_dir=tmp_path, out_dir=tmp_path / "site"))
     with pytest.raises(ValueError, match="fast"):
         book.BookConfig(fast="yes")
+
+
+def test_the_command_line_says_what_to_run(tmp_path, capsys):
+    assert book.main(["build", "--notebooks", str(tmp_path), "--out", str(tmp_path / "site"),
+                      "--results", str(tmp_path)]) == 2
+    assert "make study" in capsys.readouterr().err
+    assert book.main(["readme", "--check"]) == 0 and "up to date" in capsys.readouterr().out
 
 
 def test_build_book_writes_an_index_that_links_every_page(tmp_path):

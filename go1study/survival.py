@@ -393,7 +393,8 @@ def force_comparison(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
         ``(comparison, (force_a, low_a, high_a), (force_b, low_b, high_b))``.
     """
     a, b = valid_trials(a), valid_trials(b)
-    fa, fb = fit_logistic(a["force_n"], a["survived"].astype(bool)), fit_logistic(b["force_n"], b["survived"].astype(bool))
+    fa = fit_logistic(a["force_n"], a["survived"].astype(bool))
+    fb = fit_logistic(b["force_n"], b["survived"].astype(bool))
     ea, eb = fa.force_at(probability), fb.force_at(probability)
     ga, gb = _clusters(a, cluster), _clusters(b, cluster)
     base = dict(test_name=f"cluster bootstrap of the {round(100 * probability)} % force", diff=float(ea - eb),

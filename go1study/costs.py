@@ -175,6 +175,12 @@ def _heading(b: RolloutBatch) -> np.ndarray:
     return np.stack([x[..., 0] - 1.0, x[..., 1]], axis=-1)
 
 
+def _yaw_rate(b: RolloutBatch) -> np.ndarray:
+    # The trunk's angular velocity about its own z-axis (the free joint's qvel is body-frame):
+    # the walks that fell had swung their heading by tens of degrees in the second before.
+    return b.qvel[..., 5:6]
+
+
 def _lateral(b: RolloutBatch) -> np.ndarray:
     return b.sensor("com_pos")[..., 1:2] - b.params.lateral_target_m
 
@@ -188,8 +194,11 @@ def _foot_placement(b: RolloutBatch) -> np.ndarray:
     norm = np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2) + 1e-9
     c, s = (x[..., 0] / norm)[..., None], (x[..., 1] / norm)[..., None]
     off = b.layout.hip_offsets_xy
-    return np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0], -s * d[..., 0] + c * d[..., 1] - off[:, 1]],
-                          axis=-1)
+    r = np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0], -s * d[..., 0] + c * d[..., 1] - off[:, 1]],
+                       axis=-1)
+    # Free within the tolerance, which a trot's stride needs (about ±6 cm at 0.5 m/s).
+    tol = b.params.foot_placement_tol_m
+    return np.sign(r) * np.maximum(np.abs(r) - tol, 0.0) if tol > 0 else r
 
 
 def _knee_clearance(b: RolloutBatch) -> np.ndarray:
@@ -223,9 +232,10 @@ RESIDUALS = {
     "velocity_paper": (_velocity_paper, "torso-frame forward CoM velocity and mean foot forward velocity "
                                         "minus the goal (2, m/s): the authors' term"),
     "heading": (_heading, "trunk x-axis minus world x, horizontal (2)"),
+    "yaw_rate": (_yaw_rate, "trunk angular velocity about its z-axis (1, rad/s)"),
     "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
     "foot_placement": (_foot_placement, "each foot's horizontal offset from the trunk, heading frame, minus its "
-                                        "home offset under the hip (8, m)"),
+                                        "home offset under the hip, beyond foot_placement_tol_m (8, m)"),
     "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
     "shin_clearance": (_shin_clearance, "how far each lower shank is below shin_clearance_m above the ground (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
@@ -294,6 +304,8 @@ class CostParams:
     about 125 N, so about 60 N per stance foot of a trot)."""
     knee_clearance_m: float = 0.08
     """Knee height above the ground below which ``knee_clearance`` costs (m)."""
+    foot_placement_tol_m: float = 0.06
+    """How far a foot may stand from its home offset under the hip before ``foot_placement`` costs (m)."""
     shin_clearance_m: float = 0.04
     """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
 

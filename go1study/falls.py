@@ -188,3 +188,39 @@ def classify(features: dict) -> str:
     if features.get("peak_position_error_ratio", 0.0) >= RULES["mismatch_ratio"]:
         return "model_mismatch"
     return "unforeseen"
+
+
+def plot_fall(frame: pd.DataFrame, log: pd.DataFrame | None, features: dict, *, window_s: float = 2.0,
+              cadence_hz: float = 2.0):
+    """Three panels over the seconds before a fall: foot contacts against the trot schedule,
+    predicted against incurred cost, and the trunk's predicted-pose error. Returns the figure."""
+    import matplotlib.pyplot as plt
+
+    tf = features["failure_time_s"]
+    w = frame[(frame["t"] >= tf - window_s) & (frame["t"] <= tf + 0.05)]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    stance = gait.in_stance(gait.phase_at(w["t"].to_numpy(), cadence_hz))
+    for i, leg in enumerate(go1.LEGS):
+        axes[0].fill_between(w["t"], i + 0.1, i + 0.9, where=stance[:, i], color="0.85", step="post",
+                             label="schedule: stance" if i == 0 else None)
+        axes[0].fill_between(w["t"], i + 0.3, i + 0.7, where=w[f"contact_{leg}"].to_numpy(bool), color="tab:blue",
+                             step="post", label="foot on the ground" if i == 0 else None)
+    axes[0].set_yticks(np.arange(4) + 0.5, go1.LEGS)
+    axes[0].set_title(f"Before the fall at {tf:.2f} s ({features.get('geom_body') or features['failure_reason']})")
+    axes[0].legend(loc="upper left", fontsize=8)
+    if log is not None:
+        lw = log[(log["t"] >= tf - window_s) & (log["t"] <= tf)]
+        axes[1].plot(lw["t"], lw["predicted_cost"], label="predicted by the winning plan")
+        axes[1].plot(lw["t"], lw["incurred_cost"], label="incurred over the same horizon")
+        axes[1].set_yscale("log")
+        axes[1].set_ylabel("cost over the horizon")
+        axes[1].legend(fontsize=8)
+        axes[2].plot(lw["t"], lw["position_error_m"], label="trunk position error (m)")
+        axes[2].plot(lw["t"], lw["tilt_error_rad"], label="trunk tilt error (rad)")
+        axes[2].set_ylabel("plan end vs truth")
+        axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.axvline(tf, color="tab:red", lw=1)
+    axes[2].set_xlabel("time (s)")
+    fig.tight_layout()
+    return fig

@@ -110,28 +110,44 @@ def scenario(condition: str, seed: int, cfg: ReliabilityConfig | None = None) ->
 # ----------------------------------------------------------------------------------------
 # One trial
 # ----------------------------------------------------------------------------------------
-def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
-              cfg: ReliabilityConfig | None = None) -> dict:
-    """Run one trial and summarize it as a row (see :data:`COLUMNS`)."""
+@dataclass
+class RecordedTrial:
+    """A trial with what the planner saw: the trajectory, the plan log and, if it fell, the fall."""
+
+    trajectory: runner.Trajectory
+    plan_log: pd.DataFrame | None
+    fall: dict | None
+    cause: str | None
+
+
+def recorded_trial(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+                   cfg: ReliabilityConfig | None = None, *, stop_on_failure: bool = False) -> RecordedTrial:
+    """Run one trial with the planner recording, and analyse its fall (:mod:`go1study.falls`)."""
     cfg = default_config() if cfg is None else cfg
-    sc = scenario(condition, seed, cfg)
+    sc = dataclasses.replace(scenario(condition, seed, cfg), stop_on_failure=stop_on_failure)
     controller = plannerlib.MPCController(planner_cfg, record=True)
     try:
         traj = runner.run(controller, sc)
-        records = controller.recorder.arrays() if controller.recorder is not None else None
+        records = controller.recorder.arrays()
         sampler = controller.planner
-        cause = None
-        if traj.failed:
-            log = None
-            if records is not None and len(records["time"]) > planner_cfg.horizon_steps:
-                log = falls.plan_log(records, planner_cfg.cost, horizon_steps=planner_cfg.horizon_steps,
-                                     model_cfg=sampler.model_cfg, layout=sampler.layout,
-                                     step_ratio=planner_cfg.replan_period_s / planner_cfg.planning_timestep_s)
-            features = falls.fall_features(traj.frame, traj.meta, log)
-            cause = falls.classify(features) if features else None
+        log = None
+        if len(records["time"]) > planner_cfg.horizon_steps:
+            log = falls.plan_log(records, planner_cfg.cost, horizon_steps=planner_cfg.horizon_steps,
+                                 model_cfg=sampler.model_cfg, layout=sampler.layout,
+                                 step_ratio=planner_cfg.replan_period_s / planner_cfg.planning_timestep_s)
     finally:
         controller.close()
-    return summarize(label, planner_cfg, condition, seed, traj, cfg, fall_cause=cause)
+    features = falls.fall_features(traj.frame, traj.meta, log)
+    return RecordedTrial(traj, log, features, falls.classify(features) if features else None)
+
+
+def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+              cfg: ReliabilityConfig | None = None) -> dict:
+    """Run one trial and summarize it as a row (see :data:`COLUMNS`). A trial ends at its first
+    fall: the fall is what the row records, and the rest would cost compute for nothing."""
+    cfg = default_config() if cfg is None else cfg
+    rec = recorded_trial(planner_cfg, condition, seed, cfg, stop_on_failure=True)
+    return summarize(label, planner_cfg, condition, seed, rec.trajectory, cfg, fall_cause=rec.cause)
 
 
 def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
@@ -141,7 +157,7 @@ def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str,
     after = f[f["t"] >= cfg.settle_after_s]
     row = {
         "planner": label, "condition": condition, "seed": seed,
-        "duration_s": float(traj.meta["scenario"]["duration_s"]),
+        "duration_s": float(traj.meta["sim_time_s"]),
         "failed": traj.failed, "failure_time_s": traj.failure_time_s, "failure_reason": traj.failure_reason,
         "fall_cause": fall_cause,
         "mean_vx_mps": float(after["vx"].mean()) if len(after) else np.nan,
@@ -155,7 +171,7 @@ def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str,
         "nthread": planner_cfg.threads,
     }
     pushes = traj.meta["scenario"].get("pushes") or []
-    if condition in PUSH_CONDITIONS and pushes:
+    if condition in PUSH_CONDITIONS and pushes and f["t"].iloc[-1] > pushes[0]["start_s"] + pushes[0]["duration_s"] + 0.05:
         p = pushes[0]
         end = p["start_s"] + p["duration_s"]
         resp = metrics.push_response(f["t"].to_numpy(), f["vx"].to_numpy(), push_start_s=p["start_s"],
@@ -164,6 +180,9 @@ def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str,
         back = bool(resp["settled"]) and resp["settling_time_s"] <= cfg.back_within_s
         row.update(push_start_s=p["start_s"], settling_time_s=resp["settling_time_s"],
                    met_push_bar=bool(back and not traj.failed))
+    elif condition in PUSH_CONDITIONS:
+        row.update(push_start_s=pushes[0]["start_s"] if pushes else np.nan, settling_time_s=np.inf,
+                   met_push_bar=False)
     else:
         row.update(push_start_s=np.nan, settling_time_s=np.nan, met_push_bar=np.nan)
     return row
@@ -327,3 +346,37 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
             "realtime_factor": float(t["realtime_factor"].median()),
         })
     return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)
+
+
+# ----------------------------------------------------------------------------------------
+# Command line
+# ----------------------------------------------------------------------------------------
+def main(argv=None) -> None:
+    """``python -m go1study.reliability``: run the reliability sweep and write its table."""
+    from go1study import experiments, seeds as seedlib
+
+    p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
+    p.add_argument("--planners", default="study",
+                   help=f"comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)})")
+    p.add_argument("--conditions", default=",".join(CONDITIONS), help="comma-separated conditions")
+    p.add_argument("--seeds", type=int, default=None, help="how many evaluation seeds (default: the study's)")
+    p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
+    p.add_argument("--table", default="mpc_reliability", help="results table to write (data/results/<table>.csv)")
+    args = p.parse_args(argv)
+    names = [n for n in args.planners.split(",") if n]
+    for n in names:
+        check_choice("--planners", n, plannerlib.PRESETS)
+    conditions = [c for c in args.conditions.split(",") if c]
+    planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
+    cfg = default_config()
+    table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg)
+    path = experiments.write_results(args.table, table, config=cfg,
+                                     extra={"planners": {n: config_to_dict(p) for n, p in planners.items()}})
+    print(falls_by_condition(table).to_string(index=False))
+    for n in names:
+        print(bars(table, n, cfg).to_string(index=False))
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

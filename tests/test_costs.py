@@ -17,7 +17,7 @@ N, H = 2, 3
 #: Residual dimension of each term (what RESIDUALS' descriptions promise).
 DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "contact_schedule": 4, "effort": 12, "posture": 12,
         "velocity": 2, "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "shin_clearance": 4,
-        "control": 12, "foot_placement": 8}
+        "control": 12, "foot_placement": 8, "yaw_rate": 1}
 
 
 @pytest.fixture(scope="module")

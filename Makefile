@@ -3,7 +3,8 @@
 #   make venv    create .venv and install the pinned dependencies (torch first)
 #   make test    the test suite and every notebook in fast mode (GO1STUDY_FAST=1)
 #   make study   every notebook in full mode, in order; executed copies go to outputs/notebooks/,
-#                each notebook's wall time to outputs/study_times.csv; then builds the book
+#                each notebook's wall time to outputs/study_times.csv; then builds the book and
+#                redraws the README's results section from the new data/results/
 #   make book    the reader's edition: a static HTML site of the executed notebooks in outputs/book/
 #   make bench   env steps/s through Gymnasium against raw mj_step
 #
@@ -66,6 +67,7 @@ study: $(STAMP) $(NOTEBOOKS)
 	  { printf "| %s | %d s (%.1f min) |\n", $$1, $$2, $$2 / 60; total += $$2 } \
 	  END { printf "| total | %d s (%.1f min) |\n", total, total / 60 }' $(STUDY_TIMES)
 	@$(MAKE) --no-print-directory book
+	$(if $(FAST),,$(PY) -m go1study.book readme)
 
 # The reader's edition (go1study/book.py) from the executed notebooks of the last `make study`.
 book: $(STAMP)

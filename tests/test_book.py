@@ -53,6 +53,16 @@ def test_results_section_renders_whatever_columns_a_new_table_has():
         "Verdicts over 3 claims: agrees 2, disagrees 1."
 
 
+def test_results_section_picks_the_readers_columns_of_a_snake_case_table():
+    claims = pd.DataFrame({"claim": ["1"], "metric": ["vy variance"], "ours_rl": ["0.1 [0.09, 0.11]"],
+                           "ours_mpc": ["0.2 [0.1, 0.3]"], "diff_ci_low": [0.05], "p_holm": [0.012345],
+                           "verdict": ["inconclusive"], "why": ["too few trials"]})
+    table = [line for line in book.results_section(claims).splitlines() if line.startswith("|")]
+    assert table[0] == "| claim | metric | ours_rl | ours_mpc | p_holm | verdict |"
+    assert table[2] == "| 1 | vy variance | 0.1 [0.09, 0.11] | 0.2 [0.1, 0.3] | 0.0123 | inconclusive |"
+    assert book.glance_columns(claims, extra=("why",))[-1] == "why"
+
+
 def test_replace_section_needs_the_markers():
     with pytest.raises(ValueError, match="results-at-a-glance"):
         book.replace_section("# a README without the section\n", "x")

@@ -305,8 +305,11 @@ def _index_results(results_dir: Path, out_dir: Path) -> tuple[str, str]:
     claims_csv, max_push_csv = results_dir / "claims.csv", results_dir / "max_push.csv"
     figure = "<p>(no max-push table yet: the max-push notebook writes it)</p>"
     if max_push_csv.is_file():
-        atomic_write_bytes(out_dir / "headline.png", figure_png(headline_figure(pd.read_csv(max_push_csv))))
-        figure = '<p><img src="headline.png" alt="The largest push survived per direction, ours and the paper\'s"></p>'
+        try:
+            atomic_write_bytes(out_dir / "headline.png", figure_png(headline_figure(pd.read_csv(max_push_csv))))
+            figure = '<p><img src="headline.png" alt="The largest push survived per direction, ours and the paper\'s"></p>'
+        except ValueError as err:  # a table of another layout: the site is still worth building
+            figure = f"<p>(no headline figure: {html.escape(str(err))})</p>"
     if not claims_csv.is_file():
         return figure, f"<p>(no claims table in {html.escape(str(results_dir))} yet: the results notebook writes it)</p>"
     claims = pd.read_csv(claims_csv)

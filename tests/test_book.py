@@ -169,6 +169,18 @@ def test_build_book_writes_an_index_that_links_every_page(tmp_path):
     assert 'href="01_second.html"' in written[1].read_text() and 'href="00_first.html"' in written[2].read_text()
 
 
+def test_build_book_degrades_on_missing_or_unknown_results_tables(tmp_path):
+    nb_dir, results = tmp_path / "notebooks", tmp_path / "results"
+    nb_dir.mkdir()
+    results.mkdir()
+    nbformat.write(_executed_notebook(), nb_dir / "00_first.ipynb")
+    index = book.build_book(book.BookConfig(notebooks_dir=nb_dir, out_dir=tmp_path / "a", results_dir=results))[0]
+    assert "no claims table" in index.read_text() and "no max-push table" in index.read_text()
+    pd.DataFrame({"controller": ["RL"], "force": [1.0]}).to_csv(results / "max_push.csv", index=False)
+    index = book.build_book(book.BookConfig(notebooks_dir=nb_dir, out_dir=tmp_path / "b", results_dir=results))[0]
+    assert "no headline figure" in index.read_text() and "max_force_n" in index.read_text()
+
+
 # ---------------------------------------------------------------- the site in a real browser
 
 

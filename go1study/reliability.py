@@ -197,35 +197,73 @@ COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time
 # ----------------------------------------------------------------------------------------
 # Cached sweeps
 # ----------------------------------------------------------------------------------------
-_TRIAL_SOURCES = ("planner.py", "costs.py", "model.py", "runner.py", "gait.py", "falls.py", "reliability.py",
-                  "metrics.py")
+#: The source a trial runs, as module -> top-level names left out ("-") or the only ones kept ("+").
+#: Preset builders are left out: they only make configs, and the config is part of the key.
+_TRIAL_SOURCES = {
+    "planner.py": ("-", {"paper", "tuned", "refined", "fast", "study", "with_refinement", "PRESETS"}),
+    "costs.py": ("-", {"paper_task", "walking", "COSTS"}),
+    "model.py": ("-", set()),
+    "runner.py": ("-", set()),
+    "gait.py": ("-", set()),
+    "metrics.py": ("-", set()),
+    "falls.py": ("-", {"plot_fall"}),
+    "reliability.py": ("+", {"ReliabilityConfig", "push_start_s", "scenario", "RecordedTrial", "recorded_trial",
+                             "trial_row", "summarize", "PUSH_CONDITIONS", "CONDITIONS"}),
+}
 
 
-def code_fingerprint(paths=None) -> str:
-    """A hash of the source the trials run (default: :data:`_TRIAL_SOURCES` of the package) and
-    MuJoCo's version, docstrings and comments left out: they change no result."""
-    pkg = Path(__file__).parent
-    paths = [pkg / name for name in _TRIAL_SOURCES] if paths is None else [Path(p) for p in paths]
-    h = hashlib.sha256()
-    for path in paths:
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            body = getattr(node, "body", None)
-            if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
-                    getattr(body[0], "value", None), ast.Constant) and isinstance(body[0].value.value, str):
-                node.body = body[1:] or [ast.Pass()]
-        h.update(ast.dump(tree).encode())
+def _definition_name(node) -> str | None:
+    if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+        return node.name
+    if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
+        return node.targets[0].id
+    if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+        return node.target.id
+    return None
+
+
+def _strip_docstrings(tree: ast.AST) -> None:
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(
+                getattr(body[0], "value", None), ast.Constant) and isinstance(body[0].value.value, str):
+            node.body = body[1:] or [ast.Pass()]
+
+
+def code_fingerprint(sources: dict | None = None) -> str:
+    """A hash of the source a trial runs and MuJoCo's version, docstrings and comments left out
+    (they change no result). ``sources`` maps a file to ``("-", names to leave out)`` or
+    ``("+", the only names to keep)``; default :data:`_TRIAL_SOURCES` of the package."""
     import mujoco
 
+    pkg = Path(__file__).parent
+    sources = _TRIAL_SOURCES if sources is None else sources
+    h = hashlib.sha256()
+    for name, (mode, names) in sources.items():
+        tree = ast.parse((pkg / name if not Path(name).is_absolute() else Path(name)).read_text())
+        _strip_docstrings(tree)
+        kept = [n for n in tree.body if (_definition_name(n) in names) == (mode == "+")]
+        h.update(name.encode())
+        h.update(ast.dump(ast.Module(body=kept, type_ignores=[])).encode())
     h.update(mujoco.__version__.encode())
     return h.hexdigest()[:12]
+
+
+_FINGERPRINT: str | None = None
+
+
+def _fingerprint() -> str:
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        _FINGERPRINT = code_fingerprint()
+    return _FINGERPRINT
 
 
 def trial_key(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int, cfg: ReliabilityConfig) -> str:
     # The thread count changes no outcome (planning is in simulated time), only the speed.
     planner_dict = config_to_dict(dataclasses.replace(planner_cfg, nthread=None))
     return config_hash({"planner": planner_dict, "condition": condition, "seed": seed,
-                        "trials": config_to_dict(cfg), "code": code_fingerprint()}, length=16)
+                        "trials": config_to_dict(cfg), "code": _fingerprint()}, length=16)
 
 
 def trials_dir() -> Path:

@@ -65,14 +65,30 @@ def test_the_thread_count_shares_the_cache_entry():
         dataclasses.replace(TINY, iterations=2), "flat_60s", 100, FAST)
 
 
-def test_the_code_fingerprint_ignores_docstrings_but_not_code(tmp_path):
+def test_the_code_fingerprint_ignores_docstrings_and_preset_builders_but_not_code(tmp_path):
     a = tmp_path / "a.py"
+    src = {str(a): ("-", {"preset"})}
     a.write_text('"""Module."""\ndef f():\n    """Doc."""\n    return 1  # why\n')
-    base = reliability.code_fingerprint([a])
-    a.write_text('"""Another module text."""\ndef f():\n    """Other doc."""\n    return 1\n')
-    assert reliability.code_fingerprint([a]) == base
+    base = reliability.code_fingerprint(src)
+    a.write_text('"""Another module text."""\ndef f():\n    """Other doc."""\n    return 1\n\ndef preset():\n    return 3\n')
+    assert reliability.code_fingerprint(src) == base
     a.write_text('"""Module."""\ndef f():\n    return 2\n')
-    assert reliability.code_fingerprint([a]) != base
+    assert reliability.code_fingerprint(src) != base
+    # "+" keeps only the named definitions.
+    a.write_text('def f():\n    return 1\n\ndef g():\n    return 5\n')
+    kept = reliability.code_fingerprint({str(a): ("+", {"f"})})
+    a.write_text('def f():\n    return 1\n\ndef g():\n    return 6\n')
+    assert reliability.code_fingerprint({str(a): ("+", {"f"})}) == kept
+
+
+def test_the_trial_sources_name_definitions_that_exist():
+    import ast
+    from pathlib import Path
+
+    pkg = Path(reliability.__file__).parent
+    for name, (_, names) in reliability._TRIAL_SOURCES.items():
+        defined = {reliability._definition_name(n) for n in ast.parse((pkg / name).read_text()).body}
+        assert names <= defined | {"study"}, (name, names - defined)
 
 
 def _table(walk_falls, push_falls, n_walks=10, n_pushes=40, met=40):

@@ -196,11 +196,8 @@ def headline_figure(max_push: pd.DataFrame):
         max_push: the ``max_push`` results table (``controller``, ``direction``, ``max_force_n``;
             ``paper_max_force_n`` when present).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.figure import Figure  # not pyplot: no backend switch, no figure left open
 
     missing = {"controller", "direction", "max_force_n"} - set(max_push.columns)
     if missing:
@@ -208,7 +205,8 @@ def headline_figure(max_push: pd.DataFrame):
     directions = [d for d in _DIRECTIONS if d in set(max_push["direction"])]
     directions += sorted(set(max_push["direction"]) - set(directions))
     controllers = sorted(max_push["controller"].unique(), key=lambda c: (c != "RL", c))
-    fig, ax = plt.subplots(figsize=(6.4, 3.4), dpi=100, layout="constrained")
+    fig = Figure(figsize=(6.4, 3.4), dpi=100, layout="constrained")
+    ax = fig.subplots()
     width = 0.8 / max(1, len(controllers))
     x = np.arange(len(directions))
     for k, (name, color) in enumerate(zip(controllers, ("tab:blue", "tab:orange", "tab:green", "tab:red"))):

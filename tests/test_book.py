@@ -89,16 +89,11 @@ def _frames(n: int = 12, size: tuple[int, int] = (48, 64)) -> list[np.ndarray]:
 
 
 def _figure_png() -> str:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(2, 1.5))
-    ax.plot([0, 1], [0, 1])
-    data = book.figure_png(fig)
-    plt.close(fig)
-    return base64.b64encode(data).decode()
+    fig = Figure(figsize=(2, 1.5), layout="constrained")
+    fig.subplots().plot([0, 1], [0, 1])
+    return base64.b64encode(book.figure_png(fig)).decode()
 
 
 def _executed_notebook():

@@ -31,7 +31,7 @@ from go1study import planner as plannerlib
 from go1study import runner
 from go1study._validate import check_choice, check_int, check_positive
 from go1study.io import atomic_write_text, config_hash, config_to_dict
-from go1study.paths import cache_dir
+from go1study.paths import DATA_DIR, cache_dir
 
 CONDITIONS = ("flat_60s", "push_+x", "push_-x", "push_+y", "push_-y", "slippery_20s", "uneven_20s")
 PUSH_CONDITIONS = CONDITIONS[1:5]
@@ -386,33 +386,117 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)
 
 
+def rollout_rate(planner_cfg: plannerlib.PlannerConfig, *, duration_s: float = 1.0, seed: int = 0) -> dict:
+    """This machine's planning speed on a short flat walk: planning-model steps per wall second
+    (inside rollouts, across the planner's threads) and wall time per replan."""
+    controller = plannerlib.MPCController(planner_cfg)
+    try:
+        traj = runner.run(controller, runner.Scenario(duration_s=duration_s, seed=seed))
+        stats = controller.planner.stats
+    finally:
+        controller.close()
+    steps = stats["rollouts"] * planner_cfg.horizon_steps
+    return {"threads": planner_cfg.threads, "steps_per_s": steps / max(stats["rollout_wall_s"], 1e-12),
+            "ms_per_replan": 1e3 * stats["plan_wall_s"] / max(stats["replans"], 1),
+            "realtime_factor": traj.meta["realtime_factor"]}
+
+
+def mjpc_iterations_per_step(steps_per_s, *, n_samples: int = 10, horizon_steps: int = 35,
+                             physics_step_s: float = 0.01):
+    """Predictive-sampling iterations MuJoCo MPC completes per physics step at a planning speed of
+    ``steps_per_s`` model steps per second: each iteration rolls out ``n_samples`` × ``horizon_steps``."""
+    return np.asarray(steps_per_s, dtype=float) / (n_samples * horizon_steps) * physics_step_s
+
+
+# ----------------------------------------------------------------------------------------
+# The compute curve (tuning seeds) and its table
+# ----------------------------------------------------------------------------------------
+COMPUTE_TABLE = DATA_DIR / "ablations" / "mpc_compute.csv"
+CURVE_SEEDS = (1, 2, 3)
+
+
+def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
+    """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
+    and the cost changes the fall analysis pointed to (``_fpW``: ``foot_placement`` weight W;
+    ``_yaw1_h3``: ``yaw_rate`` 1 and ``heading`` 3)."""
+    paper, tuned = plannerlib.paper(), plannerlib.tuned()
+    fp20 = tuned.cost.with_weight("foot_placement", 20.0)
+    planners = {
+        "paper": paper,
+        "paper_it3": dataclasses.replace(paper, iterations=3),
+        "paper_it10": dataclasses.replace(paper, iterations=10),
+        "tuned": tuned,
+        "tuned_it2": dataclasses.replace(tuned, iterations=2),
+        "tuned_fp20": dataclasses.replace(tuned, cost=fp20),
+        "tuned_fp50": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 50.0)),
+        "tuned_fp20_yaw1_h3": dataclasses.replace(
+            tuned, cost=fp20.with_weight("yaw_rate", 1.0).with_weight("heading", 3.0)),
+    }
+    # Fast mode: the same planners, each with at most 8 candidates over at most 0.2 s.
+    shrink = fastmode.pick(lambda c: c, lambda c: dataclasses.replace(
+        c, n_samples=min(c.n_samples, 8), horizon_s=min(c.horizon_s, 0.2)))
+    return {name: shrink(c) for name, c in planners.items()}
+
+
+def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra: dict | None = None) -> Path:
+    """Write the compute-curve trials (tuning seeds) atomically, with a ``.meta.json`` record."""
+    from go1study.experiments.results import provenance
+    from go1study.io import atomic_write_csv
+
+    path = COMPUTE_TABLE if path is None else Path(path)
+    atomic_write_csv(path, table)
+    meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.reliability curve",
+            "seeds": "tuning seeds (0-99): this table chose the study's planner", **provenance(), **(extra or {})}
+    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+    return path
+
+
+def read_compute_table(path: Path | None = None) -> pd.DataFrame:
+    """The compute-curve trials; a missing table says which command writes it."""
+    path = COMPUTE_TABLE if path is None else Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no compute-curve table at {path}; write it with "
+                                f"`python -m go1study.reliability curve` (about an hour on 2 cores)")
+    return pd.read_csv(path)
+
+
 # ----------------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------------
 def main(argv=None) -> None:
-    """``python -m go1study.reliability``: run the reliability sweep and write its table."""
+    """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
+    p.add_argument("what", choices=("bars", "curve"),
+                   help="bars: the study planner on the evaluation seeds -> data/results/mpc_reliability.csv; "
+                        "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv")
     p.add_argument("--planners", default="study",
-                   help=f"comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)})")
-    p.add_argument("--conditions", default=",".join(CONDITIONS), help="comma-separated conditions")
-    p.add_argument("--seeds", type=int, default=None, help="how many evaluation seeds (default: the study's)")
+                   help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)})")
+    p.add_argument("--conditions", default=None, help="comma-separated conditions (default: bars all, curve flat_60s)")
+    p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's)")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
-    p.add_argument("--table", default="mpc_reliability", help="results table to write (data/results/<table>.csv)")
     args = p.parse_args(argv)
-    names = [n for n in args.planners.split(",") if n]
-    for n in names:
-        check_choice("--planners", n, plannerlib.PRESETS)
-    conditions = [c for c in args.conditions.split(",") if c]
-    planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
     cfg = default_config()
-    table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg)
-    path = experiments.write_results(args.table, table, config=cfg,
-                                     extra={"planners": {n: config_to_dict(p) for n, p in planners.items()}})
+    if args.what == "curve":
+        conditions = (args.conditions or "flat_60s").split(",")
+        planners = {n: dataclasses.replace(c, nthread=args.threads) for n, c in curve_planners().items()}
+        table = sweep(planners, conditions, CURVE_SEEDS, cfg=cfg)
+        path = write_compute_table(table, extra={"trials": config_to_dict(cfg),
+                                                 "planners": {n: config_to_dict(c) for n, c in planners.items()}})
+        print(compute_curve(table).to_string(index=False))
+    else:
+        names = [n for n in args.planners.split(",") if n]
+        for n in names:
+            check_choice("--planners", n, plannerlib.PRESETS)
+        conditions = (args.conditions or ",".join(CONDITIONS)).split(",")
+        planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
+        table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg)
+        path = experiments.write_results("mpc_reliability", seedlib.check_evaluation_seeds(table), config=cfg,
+                                         extra={"planners": {n: config_to_dict(c) for n, c in planners.items()}})
+        for n in names:
+            print(bars(table, n, cfg).to_string(index=False))
     print(falls_by_condition(table).to_string(index=False))
-    for n in names:
-        print(bars(table, n, cfg).to_string(index=False))
     print(f"wrote {path}")
 
 

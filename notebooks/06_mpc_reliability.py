@@ -1,0 +1,196 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 06 · How reliably the MPC walks, and what compute buys
+#
+# **What you will learn.** Why a predictive-sampling planner falls on a long walk, read from the
+# second before each fall: which feet were on the ground against the trot schedule, what the
+# winning plan predicted against what then happened, and which part of the robot touched the
+# ground. How much MuJoCo MPC really plans between two physics steps, and how the study emulates
+# that in simulated time (rounds of predictive sampling per replan). And the MPC's counterpart of
+# a learning curve: falls and tracking against the planner's compute. The study's MPC is chosen
+# here, and its reliability bars are checked on the evaluation seeds.
+#
+# **How long it takes.** By default the notebook reads the tables that `python -m
+# go1study.reliability` wrote (`data/ablations/mpc_compute.csv` on tuning seeds and
+# `data/results/mpc_reliability.csv` on evaluation seeds) and reruns one recorded fall and one
+# short walk: about 3 minutes on 2 cores in full mode. `RERUN = True` repeats both sweeps
+# (cached trial by trial, so an interrupted run resumes): about 1.5 hours on 2 cores. Fast mode
+# (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long, in about a minute.
+
+# %% tags=["parameters"]
+from go1study import fastmode, seeds
+
+FAST = fastmode.is_fast()
+#: Rerun the sweeps instead of reading the shipped tables (fast mode always runs its tiny ones).
+RERUN = fastmode.pick(False, True)
+#: The fall looked at in detail: the planner before this notebook's changes, on a tuning seed.
+FALL_PRESET, FALL_SEED = "tuned", fastmode.pick(1, 0)
+#: Evaluation seeds of the bars, and tuning seeds of the compute curve.
+EVAL_SEEDS = seeds.evaluation_seeds()
+CURVE_SEEDS = fastmode.pick((1, 2, 3), (1,))
+#: Video frame rate and size in pixels (width, height).
+VIDEO_FPS = fastmode.pick(25, 5)
+VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
+
+# %%
+import matplotlib.pyplot as plt
+import mediapy as media
+import numpy as np
+import pandas as pd
+import seaborn as sns
+
+from go1study import experiments, falls, planner, reliability
+
+pd.set_option("display.max_colwidth", 80)
+sns.set_theme(style="whitegrid")
+TRIALS = reliability.default_config()
+
+# %% [markdown]
+# ## How much MuJoCo MPC plans between two physics steps
+#
+# MuJoCo MPC plans on its own threads, as fast as the computer allows, while the physics runs in
+# real time: its planning loop repeats one *iteration* of predictive sampling (N rollouts of the
+# horizon around the current best plan, the best plan itself among them) and the controller
+# always uses the newest winner. So the number of iterations per physics step is the planning
+# speed (model steps per second across its threads) divided by the steps of one iteration
+# (N × horizon steps), times the physics step. With the authors' 10 candidates × 35 steps and a
+# 0.01 s physics step:
+
+# %%
+rate = reliability.rollout_rate(planner.paper(), duration_s=fastmode.pick(1.0, 0.2))
+speeds = pd.DataFrame({
+    "machine": ["this machine (measured, paper() settings)", "desktop, low end", "desktop, high end"],
+    "model steps per s": [rate["steps_per_s"], 1e5, 1e6],
+})
+speeds["iterations per 0.01 s physics step"] = reliability.mjpc_iterations_per_step(speeds["model steps per s"])
+speeds.round(1)
+
+# %% [markdown]
+# A multi-core desktop runs some 10⁵–10⁶ Go1 steps per second across its threads, so MuJoCo MPC
+# ran roughly **3 to 30 iterations of predictive sampling per physics step** on the authors'
+# machine; about 10 is the middle of that range (in geometric terms), and that is the value the
+# study takes as "the paper's setup". Our planner replans every 0.01 s of *simulated* time, and
+# `PlannerConfig.iterations` sets how many rounds of predictive sampling each replan runs, each
+# around the previous round's winner (which stays candidate 0). One round per replan is the
+# weakest end of MuJoCo MPC's range.
+
+# %% [markdown]
+# ## Why the planner fell
+#
+# The study's planner before this notebook, `planner.tuned()` (32 candidates, one round per
+# replan), fell in most 60 s walks on flat ground. Every trial of the reliability study runs with
+# the planner recording what it saw and predicted at each replan (`MPCController(record=True)`),
+# so each fall is analysed by `go1study.falls`: foot contacts against the trot schedule, the
+# winning plan's predicted cost against the cost then incurred over the same horizon, the trunk
+# pose the plan predicted at the end of its horizon against where the trunk really was, and which
+# geom touched. `falls.classify` gives one cause per fall with fixed thresholds:
+
+# %%
+print(falls.classify.__doc__)
+falls.RULES
+
+# %% [markdown]
+# Here is one of those falls, rerun with the recorder on (the simulation is deterministic, so it
+# falls at the same instant as in the table below).
+
+# %%
+fall = reliability.recorded_trial(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS,
+                                  stop_on_failure=True)
+if fall.fall is None:
+    print(f"{FALL_PRESET} seed {FALL_SEED}: no fall in {fall.trajectory.meta['sim_time_s']:.1f} s")
+else:
+    print(f"{FALL_PRESET} seed {FALL_SEED}: fell at {fall.fall['failure_time_s']:.2f} s, cause: {fall.cause}")
+    display(pd.Series(fall.fall).to_frame("value"))
+    falls.plot_fall(fall.trajectory.frame, fall.plan_log, fall.fall)
+    plt.show()
+
+# %%
+if fall.fall is not None:
+    t_end = fall.fall["failure_time_s"]
+    frames = experiments.video(fall.trajectory, fps=VIDEO_FPS, width=VIDEO_SIZE[0], height=VIDEO_SIZE[1],
+                               start_s=max(0.0, t_end - 2.0), duration_s=2.2)
+    media.show_video(frames, fps=VIDEO_FPS)
+
+# %% [markdown]
+# ## Falls against compute
+#
+# The sweep behind the study's choice runs on tuning seeds: 60 s walks on flat ground for
+# `paper()`-style planners (the authors' 10 candidates and cost) and `tuned()`-style ones (32
+# candidates and the walking cost), each at several rounds per replan, and the cost changes that
+# the fall analysis pointed to. Compute is counted as rollouts per simulated second (candidates ×
+# rounds per replan ÷ replan period); the real-time factor is what each costs on this machine.
+
+# %%
+if RERUN:
+    curve_planners = reliability.curve_planners()
+    curve_trials = reliability.sweep(curve_planners, ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
+else:
+    curve_trials = reliability.read_compute_table()
+reliability.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
+                                              "realtime_factor"]]
+
+# %%
+curve = reliability.compute_curve(curve_trials)
+curve["family"] = np.where(curve["planner"].str.startswith("paper"), "paper()-style", "tuned()-style")
+curve["fell"] = curve["walk_falls"] / curve["walks"]
+fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+sns.scatterplot(data=curve, x="rollouts_per_s", y="fell", hue="family", style="family", s=80, ax=axes[0])
+sns.scatterplot(data=curve, x="rollouts_per_s", y="vx_rms_error_mps", hue="family", style="family", s=80,
+                ax=axes[1], legend=False)
+sns.scatterplot(data=curve, x="rollouts_per_s", y="realtime_factor", hue="family", style="family", s=80,
+                ax=axes[2], legend=False)
+for ax, label in zip(axes, ["share of 60 s walks that fell", "RMS vx error of the walks that held (m/s)",
+                            "real-time factor on this machine"]):
+    ax.set_xscale("log")
+    ax.set_xlabel("rollouts per simulated second")
+    ax.set_ylabel(label)
+for _, r in curve.iterrows():
+    axes[0].annotate(r["planner"], (r["rollouts_per_s"], r["fell"]), fontsize=7, xytext=(3, 3),
+                     textcoords="offset points")
+axes[2].axhline(1.0, color="0.5", lw=1, ls="--")
+fig.suptitle(f"Falls, tracking and speed against the planner's compute (tuning seeds {list(CURVE_SEEDS)})")
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## The study's MPC on the evaluation seeds
+#
+# `planner.study()` is the preset the study's comparison notebooks use. Its bars are measured on
+# the evaluation seeds 100–109, which no tuning run saw: 60 s walks on flat ground, the paper's
+# four 150 N × 0.2 s pushes (push time from the seed, 3 s watched after), and 20 s walks on
+# slippery and on uneven ground (each uneven trial on a heightfield drawn from its own seed).
+
+# %%
+if RERUN:
+    study_trials = reliability.sweep({"study": planner.study()}, reliability.CONDITIONS, EVAL_SEEDS, cfg=TRIALS)
+else:
+    study_trials = experiments.read_results("mpc_reliability")
+seeds.check_evaluation_seeds(study_trials, name="mpc_reliability")
+reliability.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
+                                              "realtime_factor"]]
+
+# %%
+reliability.bars(study_trials, "study", TRIALS)
+
+# %% [markdown]
+# ## Try it
+#
+# 1. Rerun the detailed fall with `FALL_PRESET = "study"`: does the same seed still fall, and if
+#    not, how do the hind feet's stance fractions compare with `tuned()`'s?
+# 2. Give `planner.paper()` ten rounds per replan (`dataclasses.replace(planner.paper(),
+#    iterations=10)`), the middle of MuJoCo MPC's range: predict whether the authors' cost, which
+#    has no gait term, walks for 60 s.
+# 3. Halve the study planner's candidates and double its rounds (the same rollouts per second):
+#    predict which of the two spends its compute better, then run one 60 s walk of each with
+#    `reliability.sweep`.

@@ -87,15 +87,31 @@ def _check_confidence(confidence: float) -> float:
     return check_real("confidence", confidence, min_value=0.0, max_value=1.0, strict_min=True)
 
 
-def mean_ci(values, *, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
-    """Mean and its t interval: ``(mean, low, high)``; NaN ends for fewer than two values."""
+def mean_ci(values, *, confidence: float = CONFIDENCE, method: str = "t",
+            seed: int = 0) -> tuple[float, float, float]:
+    """Mean and its interval: ``(mean, low, high)``; NaN ends for fewer than two values.
+
+    Args:
+        method: ``"t"`` (the t interval) or ``"bootstrap"`` (seeded percentile bootstrap,
+            for skewed metrics such as variances: it stays inside the data's range).
+    """
     x = _finite("values", values)
     _check_confidence(confidence)
+    if method not in ("t", "bootstrap"):
+        raise ValueError(f"method must be 't' or 'bootstrap', got {method!r}")
     if len(x) == 0:
         return math.nan, math.nan, math.nan
     m = float(x.mean())
     if len(x) < 2:
         return m, math.nan, math.nan
+    if method == "bootstrap":
+        if np.ptp(x) == 0:
+            return m, m, m
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = st.bootstrap((x,), np.mean, n_resamples=N_RESAMPLES, confidence_level=confidence,
+                               method="percentile", rng=np.random.default_rng(seed))
+        return m, float(res.confidence_interval.low), float(res.confidence_interval.high)
     half = float(st.t.ppf(0.5 + confidence / 2, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
     return m, m - half, m + half
 
@@ -339,13 +355,13 @@ def fmt_interval(estimate: float, low: float, high: float, digits: int = 3) -> s
     return f"{fmt_num(estimate, digits)} [{fmt_num(low, digits)}, {fmt_num(high, digits)}]"
 
 
-def fmt_mean_ci(values, digits: int = 3, *, confidence: float = CONFIDENCE) -> str:
-    """The mean of ``values`` with its t interval, ``"m [lo, hi]"`` (NaN dropped; ``—`` when empty)."""
+def fmt_mean_ci(values, digits: int = 3, *, confidence: float = CONFIDENCE, method: str = "t") -> str:
+    """The mean of ``values`` with its interval (:func:`mean_ci`), ``"m [lo, hi]"`` (NaN dropped; ``—`` when empty)."""
     x = np.asarray(values, dtype=float)
     x = x[~np.isnan(x)]
     if len(x) == 0:
         return "—"
-    return fmt_interval(*mean_ci(x, confidence=confidence), digits=digits)
+    return fmt_interval(*mean_ci(x, confidence=confidence, method=method), digits=digits)
 
 
 def fmt_p(p: float) -> str:

@@ -53,6 +53,14 @@ def test_mean_ci_is_the_t_interval():
     ref = st.t.interval(0.95, len(B) - 1, loc=np.mean(B), scale=st.sem(B))
     assert m == pytest.approx(5.2) and (lo, hi) == pytest.approx(ref)
     assert math.isnan(stats.mean_ci([2.0])[1]) and stats.mean_ci([2.0])[0] == 2.0
+    skewed = [1e-4, 2e-4, 1.5e-4, 3e-3, 1.2e-4]
+    assert stats.mean_ci(skewed)[1] < 0  # the t interval of a variance can reach below zero ...
+    m, lo, hi = stats.mean_ci(skewed, method="bootstrap")
+    ref = st.bootstrap((np.array(skewed),), np.mean, method="percentile", rng=np.random.default_rng(0))
+    assert min(skewed) <= lo < m < hi <= max(skewed)  # ... the bootstrap interval stays in the data's range
+    assert (lo, hi) == pytest.approx((ref.confidence_interval.low, ref.confidence_interval.high))
+    with pytest.raises(ValueError, match="method must be"):
+        stats.mean_ci(B, method="z")
 
 
 def test_bootstrap_diff_is_seeded_and_matches_scipy():

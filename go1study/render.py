@@ -124,12 +124,16 @@ def render_trajectory(model: mujoco.MjModel, frame: pd.DataFrame, *, fps: float 
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera=camera, scene_option=opt)
             if show_push and push is not None and np.linalg.norm(push[r]) > 0:
-                _add_arrow(renderer.scene, data.xipos[trunk], push[r])
+                add_push_arrow(renderer.scene, data.xipos[trunk], push[r])
             frames.append(renderer.render().copy())
     return frames
 
 
-def _add_arrow(scn: mujoco.MjvScene, at: np.ndarray, force: np.ndarray) -> None:
+def add_push_arrow(scn: mujoco.MjvScene, at: np.ndarray, force: np.ndarray) -> None:
+    """Draw a push as the videos show it: a red arrow along ``force`` ending short of ``at`` (the CoM).
+
+    Its length grows with the force, up to 300 N; the live viewer draws into its ``user_scn`` with it.
+    """
     if scn.ngeom >= scn.maxgeom:
         return
     length = 0.15 + 0.35 * min(1.0, np.linalg.norm(force) / 300.0)

@@ -9,13 +9,15 @@ alike. Training is ``go1study.rl.train`` for ``--timesteps`` steps (its
 The last line is the ratio training/raw: the share of training time that is
 simulation rather than learning.
 
-``--vec-env dummy,workers`` repeats the whole measurement for each vectorized
-env in the same run (the first is the reference) and prints each one's
-training steps/s and its speedup over the first, before the ratio line of the
-last one. ``workers`` splits the envs over one process per core
-(:class:`go1study.vecenv.WorkerVecEnv`) and trains the same numbers as ``dummy``.
+``--vec-env workers,batched`` (the default) repeats the whole measurement for
+each vectorized env in the same run (the first is the reference) and prints
+each one's training steps/s and its speedup over the first, before the ratio
+line of the last one. ``workers`` splits the envs over one process per core
+(:class:`go1study.vecenv.WorkerVecEnv`) and trains the same numbers as
+``dummy``; ``batched`` steps each process's share in one C call per control
+step (:mod:`go1study.batchenv`).
 
-    python benchmarks/bench_train.py [--timesteps 50000] [--raw-steps 16000] [--preset tuned] [--vec-env dummy,workers]
+    python benchmarks/bench_train.py [--timesteps 100000] [--raw-steps 16000] [--preset tuned] [--vec-env workers,batched]
 """
 
 from __future__ import annotations
@@ -58,15 +60,15 @@ def raw_steps_per_s(cfg: rl.PPOConfig, n_env_steps: int, seed: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--timesteps", type=int, default=50_000, help="PPO training steps (all envs together)")
+    parser.add_argument("--timesteps", type=int, default=100_000, help="PPO training steps (all envs together)")
     parser.add_argument("--raw-steps", type=int, default=16_000, help="env steps of each raw block")
     parser.add_argument("--preset", choices=sorted(rl.PRESETS), default="tuned")
     parser.add_argument("--n-envs", type=int, default=None, help="override the preset's number of envs")
     parser.add_argument("--n-steps", type=int, default=None, help="override the preset's rollout length per env")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--vec-env", default=None,
-                        help="comma-separated vectorized envs to measure side by side (dummy, workers, subproc); "
-                             "default: the preset's")
+    parser.add_argument("--vec-env", default="workers,batched",
+                        help="comma-separated vectorized envs to measure side by side (dummy, workers, batched, "
+                             "subproc); the first is the reference")
     args = parser.parse_args()
     if args.timesteps < 1 or args.raw_steps < 1:
         parser.error(f"--timesteps and --raw-steps must be >= 1, got {args.timesteps} and {args.raw_steps}")
@@ -81,10 +83,10 @@ def main() -> None:
     if cfg.batch_size > cfg.n_steps * cfg.n_envs:
         cfg = dataclasses.replace(cfg, batch_size=cfg.n_steps * cfg.n_envs)
     torch.set_num_threads(cfg.torch_threads)
-    kinds = args.vec_env.split(",") if args.vec_env else [cfg.vec_env]
+    kinds = args.vec_env.split(",")
     for kind in kinds:
-        if kind not in ("dummy", "workers", "subproc"):
-            parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, subproc")
+        if kind not in ("dummy", "workers", "batched", "subproc"):
+            parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, batched, subproc")
 
     print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, sb3 {stable_baselines3.__version__}, "
           f"torch {torch.__version__} ({cfg.torch_threads} thread), python {platform.python_version()}")
@@ -92,7 +94,7 @@ def main() -> None:
     for kind in kinds:
         c = dataclasses.replace(cfg, vec_env=kind)
         raw, train, meta = measure(c, args.raw_steps, args.seed)
-        workers = f", {rl.worker_count(c)} workers" if kind == "workers" else ""
+        workers = f", {rl.worker_count(c)} workers" if kind in ("workers", "batched") else ""
         print(f"preset {args.preset}: {c.n_envs} envs ({kind}{workers}), n_steps {c.n_steps}, batch {c.batch_size}, "
               f"{c.n_epochs} epochs, net {list(c.net_arch)}, obs norm {c.normalize_obs}")
         print(f"  raw vec-env steps/s (random actions, no learning): {raw[0]:,.0f}  "

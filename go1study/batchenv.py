@@ -34,7 +34,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from go1study import env as go1env
 from go1study import model as go1
 from go1study._validate import check_int
-from go1study.gait import in_stance, trot_reference_heights
+from go1study.gait import TROT_OFFSETS
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
@@ -119,10 +119,11 @@ class BatchedVecEnv(VecEnv):
         self._nstep = config.n_substeps
         self._nstate = mujoco.mj_stateSize(m, _STATE)
         self._ncontrol = mujoco.mj_stateSize(m, _CONTROL)
-        self._qpos = 1 + np.arange(m.nq)  # the state vector starts with time, qpos, qvel
-        self._qvel = 1 + m.nq + np.arange(m.nv)
-        self._jq = 1 + lay.joint_qpos
-        self._jv = 1 + m.nq + lay.joint_dof
+        # The state vector starts with time, qpos, qvel; slices keep the hot path on views.
+        self._qvel = slice(1 + m.nq, 1 + m.nq + m.nv)
+        jq, jv = lay.joint_qpos_slice, lay.joint_dof_slice
+        self._jq = slice(1 + jq.start, 1 + jq.stop)
+        self._jv = slice(1 + m.nq + jv.start, 1 + m.nq + jv.stop)
         self._xfrc = m.nu + 6 * lay.trunk_body + np.arange(3)  # the trunk's force in the control vector
         self._pv_cols = np.concatenate([np.arange(lay.sensor(s).start, lay.sensor(s).stop) for s in _PV_SENSORS])
         assert len(self._pv_cols) == _DIST + 1
@@ -131,8 +132,10 @@ class BatchedVecEnv(VecEnv):
         self._uneven = config.scene.name == "uneven"
         self._command = np.array([config.command_vx_mps, 0.0, 0.0])
         self._max_steps = int(round(config.episode_s / config.control_dt_s))
-        go1.reset_to_home(m, self._data)
         d = self._data
+        go1.reset_to_home(m, d)
+        self._home_state = np.zeros(self._nstate)
+        mujoco.mj_getState(m, d, self._home_state, _STATE)
         feet_z = [d.sensordata[lay.sensor(f"foot_pos_{leg}").start + 2] for leg in go1.LEGS]
         self._home_height = float(d.xpos[lay.trunk_body, 2] - np.mean(feet_z))
         # Per-env state, all numpy.
@@ -160,38 +163,37 @@ class BatchedVecEnv(VecEnv):
         super().__init__(n, obs_space, act_space)
 
     # -- resets -----------------------------------------------------------
-    def _reset_env(self, i: int, seed: int | None) -> None:
-        """Env ``i``'s ``Go1WalkEnv.reset``: home pose plus seeded joint noise, pushes rescheduled."""
-        if seed is not None:
-            self._rngs[i], _ = seeding.np_random(seed)
-        rng, m, d, cfg = self._rngs[i], self.model, self._data, self.config
-        go1.reset_to_home(m, d)
-        noise = cfg.init_joint_noise_rad
-        if noise > 0:
-            d.qpos[self.layout.joint_qpos] += rng.uniform(-noise, noise, 12)
-        d.ctrl[:] = go1.HOME_JOINTS
-        mujoco.mj_forward(m, d)
-        mujoco.mj_getState(m, d, self._state[i], _STATE)
-        self._warm[i] = d.qacc_warmstart
-        self._pos_vel[i] = d.sensordata[self._pv_cols]
-        self._acc[i] = d.sensordata[self._acc_cols]
-        self._last_action[i] = 0.0
-        self._steps[i] = 0
-        self._push_force[i] = 0.0
-        self._push_end_t[i] = self._push_start_t[i] = -np.inf
-        if cfg.push.enabled:
-            lo, hi = cfg.push.interval_s
-            self._next_push_t[i] = d.time + rng.uniform(lo, hi)
-        else:
-            self._next_push_t[i] = np.inf
+    def _reset_envs(self, idx: np.ndarray, seeds) -> None:
+        """``Go1WalkEnv.reset`` for envs ``idx``: home pose plus seeded joint noise, pushes rescheduled,
+        and the sensors of the new states from one sensing rollout."""
+        cfg, noise = self.config, self.config.init_joint_noise_rad
+        lo, hi = cfg.push.interval_s
+        for i, seed in zip(idx, seeds):  # each env's own random stream, as in the env
+            if seed is not None:
+                self._rngs[i], _ = seeding.np_random(int(seed))
+            rng = self._rngs[i]
+            self._state[i] = self._home_state
+            if noise > 0:
+                self._state[i, self._jq] += rng.uniform(-noise, noise, 12)
+            self._next_push_t[i] = 0.0 + rng.uniform(lo, hi) if cfg.push.enabled else np.inf
+        self._warm[idx] = 0.0  # a reset clears the solver's warm start
+        self._last_action[idx] = 0.0
+        self._steps[idx] = 0
+        self._push_force[idx] = 0.0
+        self._push_end_t[idx] = self._push_start_t[idx] = -np.inf
+        k = len(idx)
+        state, sens = np.empty((k, 1, self._nstate)), np.empty((k, 1, self.model.nsensordata))
+        self._pool.rollout(self._sensing_models[:k], self._sensing_datas, self._state[idx],
+                           np.zeros((k, 1, self._ncontrol)), control_spec=_CONTROL, skip_checks=True, nstep=1,
+                           initial_warmstart=None, state=state, sensordata=sens, chunk_size=k)
+        self._pos_vel[idx] = sens[:, 0, self._pv_cols]
 
     def reset(self):
-        for i in range(self.num_envs):
-            self._reset_env(i, self._seeds[i])
+        self._reset_envs(np.arange(self.num_envs), self._seeds)
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
-        return self._observe(np.arange(self.num_envs))
+        return self._observe(slice(None))
 
     # -- stepping ---------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
@@ -244,12 +246,11 @@ class BatchedVecEnv(VecEnv):
         self._steps += 1
         self._lifetime_steps += 1
 
-        qvel = state[:, self._qvel]
-        diverged = (~np.isfinite(state[:, 3] + qvel.sum(axis=1))
-                    | (np.abs(state[:, 0] - (t0 + self._nstep * self.model.opt.timestep)) > 1e-6)
-                    | ~qvel.any(axis=1))  # MuJoCo resets a diverging simulation (time and qvel to 0)
-        reward = np.zeros(n)
-        for value in self.reward_terms(a).values():  # summed in the env's order
+        # MuJoCo resets a simulation that diverges (a bad qpos, qvel or qacc), time included.
+        diverged = np.abs(state[:, 0] - (t0 + self._nstep * self.model.opt.timestep)) > 1e-6
+        terms = iter(self.reward_terms(a).values())
+        reward = next(terms).copy()
+        for value in terms:  # summed in the env's order
             reward += value
         np.maximum(reward, 0.0, out=reward)
         pv = self._pos_vel
@@ -270,9 +271,9 @@ class BatchedVecEnv(VecEnv):
         for i in done_idx:  # a few envs a second
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             infos[i]["terminal_observation"] = obs[i].copy()
-            self._reset_env(i, None)
             self.reset_infos[i] = {}
         if len(done_idx):
+            self._reset_envs(done_idx, [None] * len(done_idx))
             obs[done_idx] = self._observe(done_idx)
         return obs, reward.astype(np.float32), dones, infos
 
@@ -323,51 +324,59 @@ class BatchedVecEnv(VecEnv):
         Evaluated at the current state, with ``action`` the one that led to it (before
         ``_last_action`` is updated)."""
         w, pv, st, cmd = self.config.reward, self._pos_vel, self._state, self._command
-        x1, x0, xz, yz = pv[:, _X + 1], pv[:, _X], pv[:, _X + 2], pv[:, _Y + 2]
-        phase = self._phase(slice(None))
+        add, mul, exp = np.add.reduce, np.multiply, np.exp
         out: dict[str, np.ndarray] = {}
         if w.tracking_lin_vel or w.tracking_fine:
-            err = (pv[:, _COM] - cmd[0]) ** 2 + (pv[:, _COM + 1] - cmd[1]) ** 2
+            dv = pv[:, _COM:_COM + 2] - cmd[:2]
+            err = add(mul(dv, dv), axis=1)
         if w.tracking_lin_vel:
-            out["tracking_lin_vel"] = w.tracking_lin_vel * np.exp(-err / w.tracking_sigma)
+            out["tracking_lin_vel"] = w.tracking_lin_vel * exp(-err / w.tracking_sigma)
         if w.tracking_fine:
-            out["tracking_fine"] = w.tracking_fine * np.exp(-err / w.tracking_fine_sigma)
+            out["tracking_fine"] = w.tracking_fine * exp(-err / w.tracking_fine_sigma)
         if w.tracking_yaw_rate:
-            out["tracking_yaw_rate"] = w.tracking_yaw_rate * np.exp(-((pv[:, _GYRO + 2] - cmd[2]) ** 2) / 0.25)
+            dw = pv[:, _GYRO + 2] - cmd[2]
+            out["tracking_yaw_rate"] = w.tracking_yaw_rate * exp(-(dw * dw) / 0.25)
         if w.heading:
-            yaw = np.arctan2(x1, x0)
+            yaw = np.arctan2(pv[:, _X + 1], pv[:, _X])
             out["heading"] = w.heading * yaw * yaw
         if w.lin_vel_z:
-            out["lin_vel_z"] = w.lin_vel_z * pv[:, _COM + 2] ** 2
+            vz = pv[:, _COM + 2]
+            out["lin_vel_z"] = w.lin_vel_z * (vz * vz)
         if w.ang_vel_xy:
-            out["ang_vel_xy"] = w.ang_vel_xy * (pv[:, _GYRO] ** 2 + pv[:, _GYRO + 1] ** 2)
+            wxy = pv[:, _GYRO:_GYRO + 2]
+            out["ang_vel_xy"] = w.ang_vel_xy * add(mul(wxy, wxy), axis=1)
         if w.orientation:
-            out["orientation"] = w.orientation * (xz ** 2 + yz ** 2)
+            g = pv[:, _X + 2:_Y + 3:3]  # the x- and y-axes' vertical components
+            out["orientation"] = w.orientation * add(mul(g, g), axis=1)
         feet_z = pv[:, _FEET + 2:_FEET + 12:3]
         if self._uneven:
             feet_xy = np.stack([pv[:, _FEET:_FEET + 12:3], pv[:, _FEET + 1:_FEET + 12:3]], axis=-1)
             feet_z = feet_z - self._terrain_heights(feet_xy)
         if w.height:
-            height = pv[:, _TRUNK + 2] - feet_z.mean(axis=1) - self._home_height
-            out["height"] = w.height * height * height
+            height = pv[:, _TRUNK + 2] - add(feet_z, axis=1) / 4 - self._home_height
+            out["height"] = w.height * (height * height)
         if w.torques:
             tau = self._acc[:, 4:]
-            out["torques"] = w.torques * np.einsum("ij,ij->i", tau, tau)
+            out["torques"] = w.torques * add(mul(tau, tau), axis=1)
         if w.action_rate:
             da = action - self._last_action
-            out["action_rate"] = w.action_rate * np.einsum("ij,ij->i", da, da)
+            out["action_rate"] = w.action_rate * add(mul(da, da), axis=1)
         if w.pose:
             dq = st[:, self._jq] - go1.HOME_JOINTS
-            out["pose"] = w.pose * np.einsum("ij,ij->i", dq, dq)
+            out["pose"] = w.pose * add(mul(dq, dq), axis=1)
+        if w.gait or w.contact_schedule:
+            # gait.trot_reference_heights and gait.in_stance, from one sine per foot
+            wave = np.sin(2 * np.pi * (self._phase(slice(None))[:, None] + TROT_OFFSETS))
         if w.gait:
-            gait_err = feet_z - go1.FOOT_RADIUS_M - trot_reference_heights(phase, w.swing_height_m)
-            score = np.exp(-(gait_err * gait_err) / w.gait_sigma).mean(axis=1)
+            gait_err = feet_z - go1.FOOT_RADIUS_M - w.swing_height_m * np.maximum(wave, 0.0)
+            score = add(exp(-mul(gait_err, gait_err) / w.gait_sigma), axis=1) / 4
             if w.gait_push_grace_s > 0:
                 score[st[:, 0] - self._push_start_t < w.gait_push_grace_s] = 1.0
             out["gait"] = w.gait * score
         if w.contact_schedule:
             load = np.minimum(self._acc[:, :4] / w.contact_force_n, 1.0)
-            out["contact_schedule"] = w.contact_schedule * np.where(in_stance(phase), load, 1.0 - load).mean(axis=1)
+            stance = np.maximum(wave, 0.0) <= 0
+            out["contact_schedule"] = w.contact_schedule * (add(np.where(stance, load, 1.0 - load), axis=1) / 4)
         return out
 
     # -- the rest of the VecEnv API -----------------------------------------

@@ -363,7 +363,7 @@ def sweep_label(values: Mapping) -> str:
 
 def sweep_planner(base: plannerlib.PlannerConfig, grid: Mapping[str, Sequence], *, seeds: Sequence[int] = (0,),
                   duration_s: float = 4.0, after_s: float | None = None, root: str | Path | None = None,
-                  progress: bool = True) -> pd.DataFrame:
+                  progress: bool = True, executor=None) -> pd.DataFrame:
     """Run every grid point of planner settings over ``seeds`` (cached) and tabulate the walks.
 
     Each trial is ``experiments.run_cached(experiments.mpc(cfg, label=...),
@@ -381,6 +381,7 @@ def sweep_planner(base: plannerlib.PlannerConfig, grid: Mapping[str, Sequence], 
         root: cache folder of the trials (default ``cache_dir()/trials``, shared with the
             experiments).
         progress: show a tqdm bar over trials.
+        executor: where the trials run (:mod:`go1study.executor`; default ``GO1STUDY_EXECUTOR``'s).
 
     Returns:
         One row per (grid point, seed): the grid values, then :data:`SWEEP_COLUMNS`:
@@ -398,23 +399,14 @@ def sweep_planner(base: plannerlib.PlannerConfig, grid: Mapping[str, Sequence], 
         raise ValueError(f"after_s must be < duration_s={duration_s}, got {after}")
     points = grid_configs(base, grid)
     jobs = [(values, cfg, int(seed)) for values, cfg in points for seed in seeds]
-    it = jobs
-    if progress:
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # tqdm.auto warns where ipywidgets is missing
-            from tqdm.auto import tqdm
-
-            it = tqdm(jobs, desc="planner sweep", unit="trial")
+    pairs = [(experiments.mpc(cfg, label=sweep_label(values)), experiments.walk_scenario(seed, duration_s=duration_s))
+             for values, cfg, seed in jobs]
+    trajectories = experiments.run_many(pairs, root=None if root is None else Path(root), executor=executor,
+                                        progress=progress, desc="planner sweep")
+    for spec, _ in pairs[::max(1, len(seeds))]:
+        experiments.release(spec)  # free each grid point's rollout threads (a later run rebuilds them)
     rows = []
-    for i, (values, cfg, seed) in enumerate(it):
-        spec = experiments.mpc(cfg, label=sweep_label(values))
-        scenario = experiments.walk_scenario(seed, duration_s=duration_s)
-        traj = experiments.run_cached(spec, scenario, root=None if root is None else Path(root))
-        if i + 1 == len(jobs) or jobs[i + 1][1] is not cfg:
-            # Done with this grid point: free its rollout threads (a later run rebuilds them).
-            experiments.make_controller(spec).close()
+    for (values, cfg, seed), (spec, scenario), traj in zip(jobs, pairs, trajectories):
         f, ctl = traj.frame, traj.meta["controller"]
         t = f["t"].to_numpy()
         mean_vx = metrics.mean_forward_velocity(t, f["vx"], after_s=after)

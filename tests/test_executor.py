@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import mujoco
+import pandas as pd
 import numpy as np
 import pytest
 
@@ -147,3 +148,65 @@ def test_inline_runs_in_this_process_in_order():
     seen = []
     out = executor.run(lambda x: seen.append(x) or x, [3, 1, 2], executor="inline", on_result=lambda i, v: None)
     assert seen == [3, 1, 2] and out == [3, 1, 2]
+
+
+# --------------------------------------------------------------------------------------
+# Trials through the executor: the cache stays the single source
+# --------------------------------------------------------------------------------------
+def _short_trials():
+    """Short trials (0.3 s walks, one with a push) of each controller kind: a few seconds in all, most of it
+    loading the PPO policy (one trial, so that one worker loads it)."""
+    from go1study import experiments, planner
+
+    walk = experiments.walk_scenario(0, duration_s=0.3)
+    push = experiments.push_scenario(1, "+x", force_n=150.0, duration_push_s=0.1, earliest_s=0.1, spread_s=0.1,
+                                     after_push_s=0.1)
+    stand, rl_spec = experiments.stand(), experiments.ppo()
+    return [(stand, walk), (stand, push), (rl_spec, push), (experiments.mpc(planner.fast()), walk)]
+
+
+def test_trials_on_a_dask_cluster_match_in_process_bit_for_bit(dask_cluster, tmp_path):
+    from go1study import experiments
+
+    pairs = _short_trials()
+    here = experiments.run_many(pairs, root=tmp_path / "inline", executor="inline")
+    there = experiments.run_many(pairs, root=tmp_path / "dask", executor=dask_cluster)
+    for (spec, _), a, b in zip(pairs, here, there):
+        assert a.meta["trial_key"] == b.meta["trial_key"]
+        pd.testing.assert_frame_equal(a.frame, b.frame, check_exact=True, obj=spec.label)
+    assert not here[0].frame.equals(here[2].frame)  # the controllers differ, so equality means something
+    # Every trial was written to the cache here as it arrived; a rerun loads them all.
+    again = experiments.run_many(pairs, root=tmp_path / "dask", executor=dask_cluster)
+    assert all(t.meta["cached"] for t in again)
+
+
+def test_a_failed_trial_costs_only_itself_and_a_rerun_resumes(tmp_path, monkeypatch):
+    from go1study import experiments
+    from go1study.experiments import trials
+
+    pairs = _short_trials()[:4]
+    bad_key = experiments.trial_key(*pairs[1])
+    real = trials.simulate
+
+    def flaky(job):
+        if job[2] == bad_key:
+            raise RuntimeError("interrupted")
+        return real(job)
+
+    monkeypatch.setattr(trials, "simulate", flaky)
+    with pytest.raises(experiments.TrialsFailed, match="1 trial"):
+        experiments.run_many(pairs, root=tmp_path, executor="inline")
+    monkeypatch.setattr(trials, "simulate", real)
+    done = experiments.run_many(pairs, root=tmp_path, executor="inline")
+    assert [t.meta["cached"] for t in done] == [True, False, True, True]  # only the lost trial ran again
+
+
+def test_sweep_takes_the_executor_from_the_environment(tmp_path, monkeypatch):
+    from go1study import experiments
+
+    monkeypatch.setenv("GO1STUDY_CACHE", str(tmp_path))
+    monkeypatch.setenv(executor.ENV_VAR, "processes:2")
+    pairs = _short_trials()[:2]
+    table = experiments.sweep([pairs[0][0]], [sc for _, sc in pairs], progress=False)
+    assert len(table) == 2 and set(table["controller"]) == {"stand"}
+    assert all((experiments.trials_dir() / k / "meta.json").is_file() for k in table["trial_key"])

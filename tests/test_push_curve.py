@@ -34,6 +34,7 @@ def stride_robot(monkeypatch):
         return ex.Trajectory(frame=frame, meta=meta)
 
     monkeypatch.setattr(ex.trials, "run_cached", fake)
+    monkeypatch.setattr(ex.trials, "run_many", lambda pairs, **kw: [fake(spec, sc) for spec, sc in pairs])
     return calls
 
 

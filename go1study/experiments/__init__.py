@@ -8,7 +8,8 @@ Notebooks 04 to 11 are built from this package, one module per concern:
   by it), :func:`ppo`, :func:`mpc`, :func:`stand`, :func:`study_planner`;
 * :mod:`~go1study.experiments.scenarios`: :func:`walk_scenario`, :func:`push_scenario` (a push at a
   seed-dependent time, the same for every controller);
-* :mod:`~go1study.experiments.trials`: :func:`run_cached` and :func:`sweep`, every trial cached on
+* :mod:`~go1study.experiments.trials`: :func:`run_cached`, :func:`run_many` and :func:`sweep` (batches
+  through :mod:`go1study.executor`), every trial cached on
   disk by a hash of what decides it (:data:`TRIAL_CODE`);
 * :mod:`~go1study.experiments.summaries`: one dict of numbers per trial (:func:`walk_summary`,
   :func:`push_summary`, :func:`cot_summary`, :func:`recovery_summary`);
@@ -63,9 +64,12 @@ from go1study.experiments.summaries import (
 )
 from go1study.experiments.trials import (
     TRIAL_CODE,
+    TrialsFailed,
     code_fingerprint,
     progress_bar,
+    release,
     run_cached,
+    run_many,
     sweep,
     trial_key,
     trial_row,

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
 
+from go1study import executor as executorlib
 from go1study._validate import check_choice, check_int, check_positive, check_real
 from go1study.experiments import trials
 from go1study.experiments.configs import MaxPushConfig
@@ -55,7 +57,8 @@ def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n:
         traj = trials.run_cached(spec, sc)
         ok, pre = _survived_push(traj, sc.pushes[0].start_s)
         probes.append({"force_n": float(force), "survived": ok, "failed_before_push": pre,
-                       "failure_time_s": traj.failure_time_s, "push_start_s": sc.pushes[0].start_s})
+                       "failure_time_s": traj.failure_time_s, "push_start_s": sc.pushes[0].start_s,
+                       "trial_key": trials.trial_key(spec, sc)})
         return ok
 
     def result(max_force):
@@ -75,18 +78,45 @@ def max_push_force(spec: ControllerSpec, direction: str, *, seed: int = 0, lo_n:
     return result(lo)
 
 
+def _search(job: tuple) -> tuple[dict, list]:
+    """One bisection where the executor put it; also the probes' trajectories when this worker's
+    cache is not the caller's (another machine), so the caller can store them."""
+    spec, direction, seed, kwargs, caller = job
+    result = max_push_force(spec, direction, seed=seed, **kwargs)
+    if caller == (socket.gethostname(), str(trials.trials_dir())):
+        return result, []
+    root = trials.trials_dir()
+    return result, [(p["trial_key"], trials._read_trajectory(root / p["trial_key"], spec.label))
+                    for p in result["probes"]]
+
+
 def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], seeds: Iterable[int], *,
-                   progress: bool = True, **kwargs) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """:func:`max_push_force` for every controller, direction and seed.
+                   progress: bool = True, executor: str | executorlib.ExecutorConfig | None = None,
+                   **kwargs) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """:func:`max_push_force` for every controller, direction and seed, the searches run by ``executor``
+    (see :mod:`go1study.executor`; each search's probes run one after the other, in one worker).
 
     Returns:
         ``(results, probes)``: one row per (controller, direction, seed), and one row per probe trial.
     """
-    jobs = [(s, d, seed) for s in specs for d in directions for seed in seeds]
-    it = trials.progress_bar(jobs, desc="bisections", unit="search") if progress else jobs
+    caller = (socket.gethostname(), str(trials.trials_dir()))
+    jobs = [(s, d, seed, kwargs, caller) for s in specs for d in directions for seed in seeds]
+    root = trials.trials_dir()
+
+    def arrived(_, value) -> None:  # probes run elsewhere: cache them here as each search arrives
+        for key, traj in value[1]:
+            if not trials._finished(root / key):
+                trials.store(root / key, traj)
+
+    results = executorlib.run(_search, jobs, executor=executor, on_result=arrived, progress=progress,
+                              desc="bisections")
+    failed = executorlib.failures(results)
+    if failed:
+        raise trials.TrialsFailed([(jobs[f.index][0], push_scenario(jobs[f.index][2], jobs[f.index][1]), f.error)
+                                   for f in failed])
     rows, probe_rows = [], []
-    for spec, d, seed in it:
-        r = max_push_force(spec, d, seed=seed, **kwargs)
+    for (spec, d, seed, _, _), (r, _) in zip(jobs, results):
+        r = dict(r)
         probes = r.pop("probes")
         rows.append({"controller": spec.label, **r})
         probe_rows += [{"controller": spec.label, "direction": d, "seed": seed, "probe": i, **p}

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from go1study import executor as executorlib
 from go1study import seeds as seedlib
 from go1study import survival
 from go1study._validate import check_int, check_positive, check_real
@@ -89,7 +90,8 @@ def _spec_for(controllers: Mapping, controller: str, policy_seed) -> ControllerS
 
 
 def max_push_curve(controllers: Mapping, config: PushCurveConfig | None = None, *,
-                   design: pd.DataFrame | None = None, progress: bool = True) -> pd.DataFrame:
+                   design: pd.DataFrame | None = None, progress: bool = True,
+                   executor: str | executorlib.ExecutorConfig | None = None) -> pd.DataFrame:
     """Run every trial of the design (cached) and classify it: the ``max_push_curve`` table.
 
     Args:
@@ -98,6 +100,7 @@ def max_push_curve(controllers: Mapping, config: PushCurveConfig | None = None, 
         config: the grids, seeds, push and survival rule (default :meth:`PushCurveConfig.study`).
         design: the trials (default ``config.design(...)`` for the controllers' labels and policy seeds).
         progress: a tqdm bar over trials.
+        executor: where the trials run (see :mod:`go1study.executor`).
 
     Returns:
         The design's columns, then :func:`trials.trial_row`'s, ``push_start_s`` and
@@ -115,15 +118,14 @@ def max_push_curve(controllers: Mapping, config: PushCurveConfig | None = None, 
     if missing:
         raise ValueError(f"design lacks columns {missing}; build it with survival.curve_design(...)")
     rows = design.to_dict("records")
-    it = trials.progress_bar(rows, desc="push-curve trials", unit="trial") if progress else rows
+    p = config.push
+    pairs = [(_spec_for(controllers, r["controller"], r["policy_seed"]),
+              push_scenario(int(r["seed"]), r["direction"], force_n=float(r["force_n"]),
+                            duration_push_s=p.duration_push_s, duration_s=0.0, earliest_s=p.earliest_s,
+                            spread_s=p.spread_s, after_push_s=p.after_push_s)) for r in rows]
+    trajectories = trials.run_many(pairs, executor=executor, progress=progress, desc="push-curve trials")
     out = []
-    for r in it:
-        spec = _spec_for(controllers, r["controller"], r["policy_seed"])
-        p = config.push
-        sc = push_scenario(int(r["seed"]), r["direction"], force_n=float(r["force_n"]),
-                           duration_push_s=p.duration_push_s, duration_s=0.0, earliest_s=p.earliest_s,
-                           spread_s=p.spread_s, after_push_s=p.after_push_s)
-        traj = trials.run_cached(spec, sc)
+    for r, (spec, sc), traj in zip(rows, pairs, trajectories):
         outcome = survival.classify_trial(traj, config.rule)
         outcome.pop("force_n")
         base = trials.trial_row(spec, sc, traj)

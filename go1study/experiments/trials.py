@@ -4,10 +4,16 @@ Every trial is cached on disk by a hash of (controller spec, scenario, the sourc
 simulates it, MuJoCo's version): a rerun skips what is done, an interrupted sweep resumes where it
 stopped, and each result is written atomically. A trial folder holds ``trajectory.csv.gz`` (the
 runner's tidy frame) and ``meta.json`` (config, seed, versions, failure), written last.
+
+A batch of trials (:func:`run_many`, and :func:`sweep` on top of it) runs through
+:mod:`go1study.executor`: in this process by default, or on local worker processes or a Dask
+cluster (``GO1STUDY_EXECUTOR``). The cache stays the single source: this process writes each
+trial as it arrives, whatever ran it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import json
@@ -20,6 +26,7 @@ import mujoco
 import pandas as pd
 
 import go1study
+from go1study import executor as executorlib
 from go1study._validate import check_choice
 from go1study.experiments.specs import CONTROLLER_KINDS, ControllerSpec, make_controller
 from go1study.experiments.summaries import walk_summary
@@ -109,18 +116,119 @@ def run_cached(spec: ControllerSpec, scenario: Scenario, *, root: Path | None = 
         raise TypeError(f"scenario must be a go1study.runner.Scenario, got {scenario!r}")
     key = trial_key(spec, scenario)
     folder = Path(root or trials_dir()) / key
-    if (folder / "trajectory.csv.gz").is_file() and (folder / "meta.json").is_file():
+    if _finished(folder):
         traj = _read_trajectory(folder, spec.label)
         traj.meta["cached"] = True
         return traj
     traj = run(make_controller(spec), scenario, progress=progress)
     traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
+    store(folder, traj)
+    return traj
+
+
+def _finished(folder: Path) -> bool:
+    return (folder / "trajectory.csv.gz").is_file() and (folder / "meta.json").is_file()
+
+
+def store(folder: Path, traj: Trajectory) -> None:
+    """Write one finished trial to its cache folder, atomically (``meta.json`` last marks it done)."""
     folder.mkdir(parents=True, exist_ok=True)
     _atomic_write_gzip_csv(folder / "trajectory.csv.gz", traj.frame)
-    # meta.json is written last: its presence marks a finished trial.
     atomic_write_text(folder / "meta.json", json.dumps(traj.meta, indent=2, default=str))
     traj.meta["cached"] = False
+
+
+class TrialsFailed(RuntimeError):
+    """Some trials of a batch raised or lost their worker; every other trial finished and is cached."""
+
+    def __init__(self, failures: list[tuple[ControllerSpec, Scenario, str]]):
+        self.failures = failures
+        lines = [f"{spec.label}, seed {sc.seed}: {err.strip().splitlines()[-1] if err.strip() else '?'}"
+                 for spec, sc, err in failures]
+        super().__init__(f"{len(failures)} trial(s) failed (the others are cached; a rerun retries only "
+                         f"these): " + "; ".join(lines))
+
+
+def simulate(job: tuple[ControllerSpec, Scenario, str]) -> Trajectory:
+    """Run one trial ``(spec, scenario, trial_key)`` where the executor put it; nothing is written.
+
+    An MPC planner without a thread count gets the worker's share of the cores
+    (:func:`go1study.executor.rollout_threads`); its plans do not depend on it.
+    """
+    spec, scenario, key = job
+    traj = run(make_controller(_run_spec(spec)), scenario)
+    traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
+    if os.environ.get(executorlib.THREADS_ENV) and spec.kind == "mpc":
+        release(spec)  # a worker serves many planners: free this one's threads
     return traj
+
+
+def _run_spec(spec: ControllerSpec) -> ControllerSpec:
+    if spec.kind == "mpc" and spec.planner.nthread is None:
+        return dataclasses.replace(spec, planner=dataclasses.replace(spec.planner,
+                                                                     nthread=executorlib.rollout_threads()))
+    return spec
+
+
+def release(spec: ControllerSpec) -> None:
+    """Close the MPC planner that :func:`simulate` built here for ``spec``, freeing its threads (if any)."""
+    from go1study.experiments import specs as specslib
+
+    rs = _run_spec(spec)
+    key = json.dumps(rs.cache_key(), sort_keys=True, default=str) + str(rs.planner.nthread if rs.planner else "")
+    controller = specslib._CONTROLLERS.pop(key, None)  # the key make_controller files it under
+    if controller is not None and hasattr(controller, "close"):
+        controller.close()
+
+
+def run_many(pairs: Iterable[tuple[ControllerSpec, Scenario]], *, root: Path | None = None,
+             executor: str | executorlib.ExecutorConfig | None = None, progress: bool = False,
+             desc: str = "trials") -> list[Trajectory]:
+    """Run a batch of independent trials (cached) on the chosen executor, one trajectory per pair.
+
+    Finished trials are loaded; the others run through :func:`go1study.executor.run` and are written
+    to the cache here as each arrives, so an interrupted batch resumes where it stopped. A trial
+    that raises or whose worker dies costs only itself: the others finish and are cached, then
+    :class:`TrialsFailed` names it.
+
+    Args:
+        pairs: ``(spec, scenario)`` per trial; a trial listed twice runs once.
+        root: the cache folder (default :func:`trials_dir`).
+        executor: where to run (see :mod:`go1study.executor`; default ``GO1STUDY_EXECUTOR``'s).
+        progress: a tqdm bar that counts trials as they finish.
+        desc: the bar's label.
+    """
+    pairs = list(pairs)
+    root = Path(root or trials_dir())
+    out: list = [None] * len(pairs)
+    jobs: list[tuple[ControllerSpec, Scenario, str]] = []
+    where: dict[str, list[int]] = {}
+    for i, (spec, sc) in enumerate(pairs):
+        if not isinstance(spec, ControllerSpec) or not isinstance(sc, Scenario):
+            raise TypeError(f"pairs[{i}] must be (ControllerSpec, Scenario), got {(spec, sc)!r}")
+        key = trial_key(spec, sc)
+        if key in where:
+            where[key].append(i)
+        elif _finished(root / key):
+            out[i] = _read_trajectory(root / key, spec.label)
+            out[i].meta["cached"] = True
+        else:
+            where[key] = [i]
+            jobs.append((spec, sc, key))
+
+    def arrived(j: int, traj: Trajectory) -> None:
+        key = jobs[j][2]
+        store(root / key, traj)
+        for i in where[key]:
+            out[i] = Trajectory(frame=traj.frame, meta={**traj.meta, "label": pairs[i][0].label})
+
+    cached = len(pairs) - sum(len(v) for v in where.values())
+    results = executorlib.run(simulate, jobs, executor=executor, on_result=arrived, progress=progress,
+                              desc=f"{desc} ({cached} cached)" if cached else desc)
+    failed = executorlib.failures(results)
+    if failed:
+        raise TrialsFailed([(jobs[f.index][0], jobs[f.index][1], f.error) for f in failed])
+    return out
 
 
 
@@ -145,23 +253,25 @@ def trial_row(spec: ControllerSpec, scenario: Scenario, traj: Trajectory) -> dic
 
 def sweep(specs: Iterable[ControllerSpec], scenarios: Iterable[Scenario], *, progress: bool = True,
           summarize: Callable[[Trajectory], dict] | None = None,
-          keep: list | None = None) -> pd.DataFrame:
-    """Run every (controller, scenario) pair (cached) and return one summary row per trial.
+          keep: list | None = None, executor: str | executorlib.ExecutorConfig | None = None) -> pd.DataFrame:
+    """Run every (controller, scenario) pair (cached, through :func:`run_many`) and return one summary
+    row per trial.
 
     Args:
         specs: the controllers.
         scenarios: the trials, run for every controller.
         progress: a tqdm bar over trials.
-        summarize: ``traj -> dict`` of numbers (default :func:`~go1study.experiments.summaries.walk_summary`).
+        summarize: ``traj -> dict`` of numbers (default :func:`~go1study.experiments.summaries.walk_summary`),
+            evaluated in this process.
         keep: a list that receives every :class:`~go1study.runner.Trajectory`, for plots.
             Trajectories are not kept otherwise (a long sweep would hold them all).
+        executor: where the trials run (see :mod:`go1study.executor`).
     """
     specs, scenarios = list(specs), list(scenarios)
     pairs = [(s, sc) for s in specs for sc in scenarios]
-    it = progress_bar(pairs, desc="trials", unit="trial") if progress else pairs
+    trajectories = run_many(pairs, executor=executor, progress=progress)
     rows = []
-    for spec, sc in it:
-        traj = run_cached(spec, sc)
+    for (spec, sc), traj in zip(pairs, trajectories):
         row = trial_row(spec, sc, traj)
         row.update((summarize or walk_summary)(traj))
         rows.append(row)

@@ -1,7 +1,7 @@
 """Real-time factor of the MPC controller through the shared runner, on a walk and on a push trial.
 
 Runs ``planner.tuned()``, ``planner.paper()`` and ``planner.refined()`` (one cross-entropy
-iteration per replan), each on a flat walk and on one 150 N push trial of notebooks 05-06, and
+iteration per replan), each on a flat walk and on one 150 N push trial of notebook 08, and
 prints per run simulated seconds per wall second (planning included), the mean and the longest
 wall time of a replan, the share of replans that ran a refinement, and the share of planning
 spent in rollouts. The last line is the lowest real-time factor of ``tuned()``, the comparison's
@@ -34,6 +34,7 @@ def main() -> None:
     args = p.parse_args()
     timing = {} if args.push_start is None else {"earliest_s": args.push_start, "spread_s": 0.0, "duration_s": 0.0}
     configs = {
+        "study": planner.study(),
         "tuned": planner.tuned(),
         "paper": planner.paper(),
         "refined": planner.refined(),
@@ -43,7 +44,7 @@ def main() -> None:
         f"push {args.push_direction} seed {args.push_seed}": experiments.push_scenario(
             args.push_seed, args.push_direction, after_push_s=args.after_push, **timing),
     }
-    tuned_rtf = []
+    study_rtf = []
     for name, cfg in configs.items():
         cfg = dataclasses.replace(cfg, nthread=args.threads)
         for trial, scenario in scenarios.items():
@@ -52,14 +53,14 @@ def main() -> None:
             d = ctl.describe()
             ctl.close()
             rtf = traj.meta["realtime_factor"]
-            if name == "tuned":
-                tuned_rtf.append(rtf)
+            if name == "study":
+                study_rtf.append(rtf)
             fell = f"fell at {traj.failure_time_s:.2f} s" if traj.failed else "no fall"
             print(f"{name}, {trial}: {cfg.threads} threads, real-time factor {rtf:.2f}, "
                   f"{d['plan_ms_mean']:.1f} ms per replan (longest {d['plan_ms_max']:.1f}), "
                   f"refined {100 * d['refined_fraction']:.0f} % of replans, rollout share "
                   f"{d['rollout_fraction']:.2f}, {fell}")
-    print(f"lowest real-time factor of tuned(): {min(tuned_rtf):.2f}")
+    print(f"study planner real-time factor: {min(study_rtf):.2f}")
 
 
 if __name__ == "__main__":

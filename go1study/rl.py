@@ -150,7 +150,14 @@ def tuned() -> PPOConfig:
     )
 
 
-PRESETS = {"paper": paper, "tuned": tuned}
+def fast() -> PPOConfig:
+    """:func:`tuned` shrunk for smoke runs and fast mode: 2 envs in one process, 2 048 steps (seconds).
+    It proves the training loop; it does not walk."""
+    return dataclasses.replace(tuned(), total_timesteps=2048, n_envs=2, vec_env="dummy", n_steps=256,
+                               batch_size=256)
+
+
+PRESETS = {"paper": paper, "tuned": tuned, "fast": fast}
 
 
 # --------------------------------------------------------------------------------------
@@ -364,7 +371,7 @@ class PPOController:
         if not (policy_dir / "model.zip").is_file():
             raise FileNotFoundError(
                 f"no trained policy at {policy_dir} (model.zip missing); train one with "
-                f"`python -m go1study.rl train --preset tuned --out {policy_dir}` or run notebooks/02_train_ppo.py"
+                f"`python -m go1study.rl train --preset tuned --out {policy_dir}` or run notebooks/02_ppo_training.py with RETRAIN = True"
             )
         self.policy_dir = policy_dir
         self.config = load_config(policy_dir)

@@ -474,7 +474,7 @@ def test_write_and_read_results_roundtrip_with_a_record(cache, monkeypatch):
     pd.testing.assert_frame_equal(ex.read_results("standardized_task"), table)
     meta = json.loads(path.with_suffix(".meta.json").read_text())
     assert meta["fast_mode"] is True and meta["rows"] == 2 and meta["config"] == {"seeds": [0]}
-    assert meta["notebook"] == "04_standardized_task" and "git_commit" in meta
+    assert meta["notebook"] == "07_standardized_task" and "git_commit" in meta
     assert ex.read_results_record("standardized_task") == meta and ex.read_results_record("terrain") is None
 
 
@@ -483,7 +483,7 @@ def test_write_results_records_the_config_and_its_provenance(cache, monkeypatch)
     cfg = ex.WalkStudyConfig.fast()
     path = ex.write_results("standardized_task", pd.DataFrame({"a": [1]}), config=cfg, controllers=[ex.stand()])
     meta = json.loads(path.with_suffix(".meta.json").read_text())
-    assert meta["config_class"] == "WalkStudyConfig" and meta["config"]["seeds"] == [0]
+    assert meta["config_class"] == "WalkStudyConfig" and meta["config"]["seeds"] == list(cfg.seeds) == [100]
     assert meta["config"]["duration_s"] == cfg.duration_s and meta["controllers"][0]["kind"] == "stand"
     assert {"git_commit", "git_dirty"} <= set(meta) and meta == {**meta, **ex.git_state()}
     assert meta["python_version"].count(".") == 2 and meta["mujoco_version"] and meta["package_version"]
@@ -527,7 +527,7 @@ def test_write_results_is_atomic(cache, monkeypatch):
 
 def test_missing_results_say_which_notebook_makes_them(cache, monkeypatch):
     monkeypatch.setenv("GO1STUDY_FAST", "1")
-    with pytest.raises(FileNotFoundError, match="07_max_push"):
+    with pytest.raises(FileNotFoundError, match="09_max_push"):
         ex.read_results("max_push")
     assert all(v is None for v in ex.load_results().values())
 
@@ -644,7 +644,7 @@ def test_joint_usage_summary_starts_at_the_push(cache):
 
 def test_push_study_runs_every_trial_and_counts_the_bar(cache, monkeypatch):
     monkeypatch.setenv("GO1STUDY_FAST", "1")  # results go under the cache, not data/results
-    cfg = ex.PushStudyConfig(seeds=(0, 1), directions=("+x", "-x", "+y"),
+    cfg = ex.PushStudyConfig(seeds=(100, 101), directions=("+x", "-x", "+y"),
                              push=ex.PushTrialConfig(force_n=40.0, earliest_s=0.3, spread_s=0.1, after_push_s=0.3))
     study = ex.push_study([ex.stand()], cfg, progress=False)
     assert len(study.scenarios) == 6 and len(study.trials) == 6 and len(study.trajectories) == 6
@@ -673,6 +673,21 @@ def test_configs_have_paper_and_fast_presets_picked_by_fast_mode(cls, monkeypatc
     assert cls.study() == fast
     monkeypatch.delenv("GO1STUDY_FAST")
     assert cls.study() == paper
+
+
+@pytest.mark.parametrize("cls", sorted(set(ex.CONFIGS.values()), key=lambda c: c.__name__), ids=lambda c: c.__name__)
+def test_experiment_configs_run_on_evaluation_seeds(cls):
+    from go1study import seeds
+
+    for cfg in (cls.paper(), cls.fast()):
+        found = [v for f in dataclasses.fields(cfg) for v in _seeds_of(getattr(cfg, f.name), f.name)]
+        assert found and all(seeds.is_evaluation_seed(s) for s in found), (cls.__name__, found)
+
+
+def _seeds_of(value, name):
+    if dataclasses.is_dataclass(value):
+        return [s for f in dataclasses.fields(value) for s in _seeds_of(getattr(value, f.name), f.name)]
+    return list(value) if name == "seeds" else []
 
 
 def test_function_defaults_come_from_the_configs():

@@ -99,8 +99,21 @@ NOTEBOOKS = sorted(paths.NOTEBOOK_DIR.glob("[0-9][0-9]_*.py"))
 
 
 def test_the_notebooks_exist():
-    names = [p.name for p in NOTEBOOKS]
-    assert "00_model_loading.py" in names and "01_environment.py" in names
+    names = {p.stem for p in NOTEBOOKS}
+    expected = {"00_model_loading", "01_environment", "02_ppo_training", "03_ppo_evaluation", "04_mpc_planner",
+                "05_mpc_tuning", "07_standardized_task", "08_pushes", "09_max_push", "10_cost_of_transport",
+                "11_terrain", "12_failure_recovery", "13_results"}
+    assert expected <= names, f"missing notebooks: {sorted(expected - names)}"
+    numbers = [name[:2] for name in names]
+    assert len(numbers) == len(set(numbers)), f"two notebooks share a number: {sorted(names)}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_fast_mode_only_picks_parameters(path):
+    import re
+
+    text = path.read_text()
+    assert not re.search(r"\bif\s+(not\s+)?FAST\b", text), "pick values with fastmode.pick; do not branch on FAST"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
@@ -111,7 +124,8 @@ def test_notebook_has_a_parameters_cell_first_and_uses_fast_mode(path):
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert nb.cells[0].cell_type == "markdown", "open with what the reader will learn"
     assert "parameters" in code[0].metadata.get("tags", []), "the first code cell must be tagged parameters"
-    assert "fastmode.is_fast()" in code[0].source
+    assert "fastmode.pick(" in code[0].source or "fastmode.is_fast()" in code[0].source, \
+        "the parameters cell picks its values with fastmode"
     assert "Try it" in nb.cells[-1].source or any("Try it" in c.source for c in nb.cells[-3:]), \
         "end with a 'Try it' section"
 

@@ -1,6 +1,6 @@
 """The paper's experiments as thin compositions: a controller, a scenario, the runner, the metrics.
 
-Notebooks 04 to 11 are built from this package, one module per concern:
+Notebooks 07 to 13 are built from this package, one module per concern:
 
 * :mod:`~go1study.experiments.configs`: one frozen config per experiment, with ``paper()`` and
   ``fast()`` presets (``study()`` picks by fast mode);

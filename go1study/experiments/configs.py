@@ -13,8 +13,14 @@ from dataclasses import dataclass, field
 
 from go1study import fastmode
 from go1study import model as go1
+from go1study import seeds as seedlib
 from go1study._validate import check_choice, check_int, check_positive, check_real
 from go1study.runner import PUSH_DIRECTIONS
+
+#: Trial seeds of the full study and of fast mode: evaluation seeds (:mod:`go1study.seeds`), disjoint
+#: from the tuning seeds 0-99 that chose the controllers.
+EVALUATION_SEEDS = seedlib.evaluation_seeds(seedlib.N_EVALUATION_SEEDS)
+FAST_SEEDS = seedlib.evaluation_seeds(1)
 
 #: The push-response settings (the arguments of :func:`go1study.metrics.push_response`): settling band
 #: (m/s), trailing-mean smoothing (s), window after the push (s) and pre-push baseline (s).
@@ -32,7 +38,8 @@ def _check_seeds(name: str, seeds) -> tuple[int, ...]:
 
 def _check_directions(name: str, directions) -> tuple[str, ...]:
     if isinstance(directions, str):
-        raise ValueError(f"{name} must be a sequence of directions {tuple(PUSH_DIRECTIONS)}, got the string {directions!r}")
+        raise ValueError(f"{name} must be a sequence of directions {tuple(PUSH_DIRECTIONS)}, "
+                         f"got the string {directions!r}")
     out = tuple(check_choice(f"{name}[]", d, PUSH_DIRECTIONS) for d in directions)
     if not out:
         raise ValueError(f"{name} must hold at least one of {tuple(PUSH_DIRECTIONS)}, got ()")
@@ -84,6 +91,19 @@ class PushTrialConfig(_Presets):
         check_real("PushTrialConfig.spread_s", self.spread_s, min_value=0.0)
         check_positive("PushTrialConfig.after_push_s", self.after_push_s)
 
+    def timing(self) -> dict:
+        """The keyword arguments of :func:`~go1study.experiments.scenarios.push_scenario` but the force."""
+        return {"duration_push_s": self.duration_push_s, "duration_s": 0.0, "earliest_s": self.earliest_s,
+                "spread_s": self.spread_s, "after_push_s": self.after_push_s}
+
+    def scenario(self, seed: int, direction: str, *, force_n: float | None = None, scene="flat"):
+        """This push trial along ``direction`` for ``seed`` (:func:`~go1study.experiments.scenarios.push_scenario`);
+        ``force_n`` overrides the config's force."""
+        from go1study.experiments.scenarios import push_scenario
+
+        return push_scenario(seed, direction, force_n=self.force_n if force_n is None else force_n, scene=scene,
+                             **self.timing())
+
 
 @dataclass(frozen=True)
 class VideoConfig(_Presets):
@@ -116,8 +136,8 @@ class VideoConfig(_Presets):
 class WalkStudyConfig(_Presets):
     """The standardized task: walk straight ahead at the command for a while, several seeds."""
 
-    seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
-    """Trial seeds (initial joint perturbation)."""
+    seeds: tuple[int, ...] = EVALUATION_SEEDS
+    """Trial seeds (initial joint perturbation): evaluation seeds."""
     duration_s: float = 20.0
     """Length of each walk (simulated s)."""
     warmup_s: float = 2.0
@@ -125,7 +145,7 @@ class WalkStudyConfig(_Presets):
     command_vx_mps: float = 0.5
     """Commanded forward velocity (m/s), the paper's."""
 
-    _FAST = {"seeds": (0,), "duration_s": 2.0, "warmup_s": 0.5}
+    _FAST = {"seeds": FAST_SEEDS, "duration_s": 2.0, "warmup_s": 0.5}
 
     def __post_init__(self):
         object.__setattr__(self, "seeds", _check_seeds("WalkStudyConfig.seeds", self.seeds))
@@ -138,8 +158,8 @@ class WalkStudyConfig(_Presets):
 class PushStudyConfig(_Presets):
     """The push experiment: every direction and seed, the paper's 150 N for 0.2 s."""
 
-    seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
-    """Trial seeds; each also picks the push time, the same for every controller."""
+    seeds: tuple[int, ...] = EVALUATION_SEEDS
+    """Trial seeds (evaluation seeds); each also picks the push time, the same for every controller."""
     directions: tuple[str, ...] = tuple(PUSH_DIRECTIONS)
     """Push directions (world frame)."""
     push: PushTrialConfig = field(default_factory=PushTrialConfig)
@@ -147,7 +167,7 @@ class PushStudyConfig(_Presets):
     band_mps: float = PUSH_RESPONSE["band"]
     """Settling band (m/s) around the pre-push velocity."""
 
-    _FAST = {"seeds": (0,), "push": PushTrialConfig.fast()}
+    _FAST = {"seeds": FAST_SEEDS, "push": PushTrialConfig.fast()}
 
     def __post_init__(self):
         object.__setattr__(self, "seeds", _check_seeds("PushStudyConfig.seeds", self.seeds))
@@ -161,8 +181,8 @@ class PushStudyConfig(_Presets):
 class MaxPushConfig(_Presets):
     """The largest push survived, by bisection on the force, per direction and seed."""
 
-    seeds: tuple[int, ...] = (0, 1, 2)
-    """Trial seeds."""
+    seeds: tuple[int, ...] = seedlib.evaluation_seeds(3)
+    """Trial seeds (evaluation seeds): three, as each search runs about nine trials (the paper ran one)."""
     directions: tuple[str, ...] = tuple(PUSH_DIRECTIONS)
     """Push directions (world frame)."""
     push: PushTrialConfig = field(default_factory=lambda: PushTrialConfig(after_push_s=2.5))
@@ -177,7 +197,7 @@ class MaxPushConfig(_Presets):
     max_probes: int = 30
     """At most this many trials per search."""
 
-    _FAST = {"seeds": (0,), "push": PushTrialConfig.fast(), "hi_n": 600.0, "tol_n": 300.0}
+    _FAST = {"seeds": FAST_SEEDS, "push": PushTrialConfig.fast(), "hi_n": 600.0, "tol_n": 300.0}
 
     def __post_init__(self):
         object.__setattr__(self, "seeds", _check_seeds("MaxPushConfig.seeds", self.seeds))
@@ -201,8 +221,8 @@ class MaxPushConfig(_Presets):
 class CotConfig(_Presets):
     """Cost of transport: the paper's 50 s walk at 0.5 m/s on flat ground."""
 
-    seeds: tuple[int, ...] = (0, 1, 2)
-    """Trial seeds."""
+    seeds: tuple[int, ...] = EVALUATION_SEEDS
+    """Trial seeds (evaluation seeds)."""
     duration_s: float = 50.0
     """Length of each walk (simulated s), the paper's."""
     command_vx_mps: float = 0.5
@@ -210,7 +230,7 @@ class CotConfig(_Presets):
     after_s: float = 0.0
     """Energy and distance are counted from this time on (s); the paper uses the whole walk."""
 
-    _FAST = {"seeds": (0,), "duration_s": 2.0}
+    _FAST = {"seeds": FAST_SEEDS, "duration_s": 2.0}
 
     def __post_init__(self):
         object.__setattr__(self, "seeds", _check_seeds("CotConfig.seeds", self.seeds))
@@ -222,7 +242,7 @@ class CotConfig(_Presets):
 class TerrainConfig(_Presets):
     """Walks on flat, slippery and uneven ground."""
 
-    walk: WalkStudyConfig = field(default_factory=lambda: WalkStudyConfig(seeds=(0, 1, 2)))
+    walk: WalkStudyConfig = field(default_factory=WalkStudyConfig)
     """Seeds, length and start-up of each walk."""
     slippery_friction: float = 0.2
     """Foot friction of the slippery floor (the authors used 0.1 to 0.3)."""
@@ -248,8 +268,8 @@ class TerrainConfig(_Presets):
 class RecoveryConfig(_Presets):
     """Falls and recovery, and joint usage over the walks and pushes of the earlier notebooks."""
 
-    seeds: tuple[int, ...] = (0, 1, 2)
-    """Trial seeds."""
+    seeds: tuple[int, ...] = EVALUATION_SEEDS
+    """Trial seeds (evaluation seeds)."""
     fall_direction: str = "-x"
     """Direction of the pushes that make the robot fall (the paper's −x push nearly grounded RL at 150 N)."""
     fall_forces_n: tuple[float, ...] = (300.0, 450.0, 600.0, 800.0, 1000.0, 1300.0)
@@ -257,11 +277,11 @@ class RecoveryConfig(_Presets):
     fall: PushTrialConfig = field(default_factory=lambda: PushTrialConfig(after_push_s=8.0))
     """Timing of the fall pushes; ``after_push_s`` is how long the recovery is watched."""
     usage_walk: WalkStudyConfig = field(default_factory=WalkStudyConfig)
-    """Joint usage over the standardized walks (the same trials, so they come from the cache)."""
+    """Joint usage over standardized walks (trials of notebook 07, so they come from the cache)."""
     usage_push: PushTrialConfig = field(default_factory=PushTrialConfig)
-    """Joint usage over the ±x pushes of the push study (the same trials)."""
+    """Joint usage over ±x pushes for ``seeds`` (trials of notebook 08)."""
 
-    _FAST = {"seeds": (0,), "fall_forces_n": (400.0, 1000.0),
+    _FAST = {"seeds": FAST_SEEDS, "fall_forces_n": (400.0, 1000.0),
              "fall": dataclasses.replace(PushTrialConfig.fast(), after_push_s=1.0),
              "usage_walk": WalkStudyConfig.fast(), "usage_push": PushTrialConfig.fast()}
 

@@ -12,7 +12,7 @@ from go1study.experiments import trials
 from go1study.experiments.configs import PushStudyConfig
 from go1study.experiments.figures import video
 from go1study.experiments.results import write_results
-from go1study.experiments.scenarios import push_direction, push_scenario, trial_push
+from go1study.experiments.scenarios import push_direction, trial_push
 from go1study.experiments.specs import ControllerSpec
 from go1study.experiments.summaries import PUSH_RESPONSE, push_summary
 from go1study.experiments.tables import summary_table
@@ -44,10 +44,7 @@ def push_study(controllers: Sequence[ControllerSpec], config: PushStudyConfig | 
     cfg = PushStudyConfig.study() if config is None else config
     if not isinstance(cfg, PushStudyConfig):
         raise TypeError(f"config must be an experiments.PushStudyConfig, got {cfg!r}")
-    p = cfg.push
-    scenarios = [push_scenario(seed, d, force_n=p.force_n, duration_push_s=p.duration_push_s, duration_s=0.0,
-                               earliest_s=p.earliest_s, spread_s=p.spread_s, after_push_s=p.after_push_s)
-                 for d in cfg.directions for seed in cfg.seeds]
+    scenarios = [cfg.push.scenario(seed, d) for d in cfg.directions for seed in cfg.seeds]
     plan = pd.DataFrame([{"seed": sc.seed, "direction": push_direction(sc.pushes[0].force_n),
                           "push_start_s": sc.pushes[0].start_s, "push_end_s": sc.pushes[0].end_s,
                           "trial_length_s": sc.duration_s} for sc in scenarios])

@@ -24,17 +24,17 @@ from go1study.runner import git_commit
 
 #: Each results table and the notebook that writes it.
 RESULT_TABLES = {
-    "standardized_task": "04_standardized_task",
-    "push_x": "05_push_x",
-    "push_y": "06_push_y",
-    "max_push": "07_max_push",
-    "max_push_probes": "07_max_push",
-    "max_push_curve": "07_max_push",
-    "cost_of_transport": "08_cost_of_transport",
-    "terrain": "09_terrain",
-    "failure_recovery": "10_failure_recovery",
-    "joint_usage": "10_failure_recovery",
-    "claims": "11_results",
+    "standardized_task": "07_standardized_task",
+    "push_x": "08_pushes",
+    "push_y": "08_pushes",
+    "max_push": "09_max_push",
+    "max_push_probes": "09_max_push",
+    "max_push_curve": "09_max_push",
+    "cost_of_transport": "10_cost_of_transport",
+    "terrain": "11_terrain",
+    "failure_recovery": "12_failure_recovery",
+    "joint_usage": "12_failure_recovery",
+    "claims": "13_results",
 }
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
 

@@ -11,23 +11,23 @@
 # ---
 
 # %% [markdown]
-# # 11 · Results: the paper's claims, one by one
+# # 13 · Results: the paper's claims, one by one
 #
 # **What you will learn.** How every claim of the paper holds up in this reproduction: one row per
 # claim (the ten rows of the paper's results, split where a claim has several parts), with the
 # paper's RL and MPC values, ours (mean ± standard deviation over seeds, with the number of trials)
 # and a verdict. Nothing is simulated here: the notebook reads the per-trial tables that notebooks
-# 04 to 10 wrote (`data/results/*.csv` after a full run; the fast-mode cache after a fast run, so
+# 07 to 12 wrote (`data/results/*.csv` after a full run; the fast-mode cache after a fast run, so
 # fast runs never touch the shipped results).
 #
 # **How long it takes.** A few seconds, in full and in fast mode. The tables it reads take about
-# 70 minutes of a 2-core machine to make in full (an estimate, half of it notebook 07's bisections;
-# see each notebook's first cell).
+# 2 hours of a 2-core machine to make in full (an estimate; see each notebook's first cell).
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
-FAST = fastmode.is_fast()
+#: Said beside the folder the tables are read from.
+MODE_NOTE = fastmode.pick("", " (fast mode: smoke-test numbers)")
 
 # %%
 import matplotlib.pyplot as plt
@@ -37,7 +37,7 @@ import seaborn as sns
 
 sns.set_theme(style="whitegrid")
 pd.set_option("display.max_colwidth", 80)
-print(f"reading results from {experiments.results_dir()}" + (" (fast mode: smoke-test numbers)" if FAST else ""))
+print(f"reading results from {experiments.results_dir()}{MODE_NOTE}")
 
 # %% [markdown]
 # ## What there is to read
@@ -122,7 +122,8 @@ plt.show()
 # 1. Make a verdict stricter: in `experiments.evaluate_claim` the noise check uses twice the standard
 #    error. Predict which rows would turn "within noise" at three times, then check by filtering
 #    `claims` yourself from the tables in `tables`.
-# 2. Rerun notebook 04 with more seeds (`SEEDS = list(range(10))`) and then this notebook. Which
+# 2. Rerun notebook 07 with more seeds (`CONFIG = dataclasses.replace(CONFIG, seeds=tuple(range(10)))`)
+#    and then this notebook. Which
 #    "within noise" verdicts resolve, and which stay?
 # 3. Claim 10 has two rows (torque share and motion share). If they disagree, which measure is closer
 #    to what the paper plotted (read its joint-usage paragraph), and why?

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # 04 · The standardized task: walking straight at 0.5 m/s
+# # 07 · The standardized task: walking straight at 0.5 m/s
 #
 # **What you will learn.** How the study compares two controllers on the paper's standardized
 # task: the PPO policy ("RL") and predictive-sampling MPC walk along +x at 0.5 m/s on flat ground,
@@ -20,30 +20,25 @@
 # drift and the cost of transport, with a mean ± standard deviation across seeds (the paper shows
 # a single run without error bars).
 #
-# **How long it takes.** On this 2-core machine: 5 seeds × 20 s per controller. PPO runs at about
-# 30× real time (a few seconds in all); MPC at about 0.7× real time, so 100 simulated seconds take
-# about 2.5 minutes; the two videos add about a minute. **About 5 minutes** (measured in the last
-# full run) in all. Trials are cached by their config, so a rerun takes seconds. Fast mode
+# **How long it takes.** On a 2-core machine: 10 evaluation seeds × 20 s per controller. PPO runs at
+# about 30× real time (a few seconds in all); MPC at about 0.7× real time, so 200 simulated seconds
+# take about 5 minutes; the two videos add about a minute. **About 6 minutes** in all (an estimate
+# from the real-time factors). Trials are cached by their config, so a rerun takes seconds. Fast mode
 # (`GO1STUDY_FAST=1`) runs 1 seed × 2 s with a smaller planner in well under a minute.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
-FAST = fastmode.is_fast()
-#: Seeds (initial joint perturbation) and length of each walk (simulated s).
-SEEDS = fastmode.pick([0, 1, 2, 3, 4], [0])
-DURATION_S = fastmode.pick(20.0, 2.0)
-#: Start-up left out of the statistics (s): the robot accelerates from standing.
-WARMUP_S = fastmode.pick(2.0, 0.5)
-COMMAND_VX_MPS = 0.5
-#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+#: The walks: seeds (initial joint perturbation), length of each walk (simulated s), the start-up
+#: left out of the statistics (s; the robot accelerates from standing) and the command (m/s).
+CONFIG = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudyConfig.fast())
+#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
-#: Videos: simulated seconds shown, frame rate, size in pixels (width, height).
-VIDEO_S = fastmode.pick(6.0, 0.4)
-VIDEO_FPS = fastmode.pick(20, 5)
-VIDEO_SIZE = fastmode.pick((320, 240), (96, 72))
+#: Videos: frame rate, size in pixels and simulated seconds shown.
+VIDEO = fastmode.pick(experiments.VideoConfig.paper(), experiments.VideoConfig.fast())
 
 # %%
+import dataclasses  # noqa: F401  (the "Try it" exercises use it)
 import functools
 
 import matplotlib.pyplot as plt
@@ -71,8 +66,8 @@ PAPER = experiments.PAPER
 configdoc.config_table(MPC_PLANNER).drop(columns="doc").set_index("field").T
 
 # %%
-scenarios = [experiments.walk_scenario(seed, duration_s=DURATION_S, command_vx_mps=COMMAND_VX_MPS)
-             for seed in SEEDS]
+scenarios = [experiments.walk_scenario(seed, duration_s=CONFIG.duration_s, command_vx_mps=CONFIG.command_vx_mps)
+             for seed in CONFIG.seeds]
 configdoc.config_table(scenarios[0])
 
 # %% [markdown]
@@ -84,10 +79,8 @@ configdoc.config_table(scenarios[0])
 # %%
 trajectories = []
 trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
-                           summarize=functools.partial(experiments.walk_summary, after_s=WARMUP_S))
-path = experiments.write_results("standardized_task", trials, config={
-    "seeds": SEEDS, "duration_s": DURATION_S, "warmup_s": WARMUP_S, "command_vx_mps": COMMAND_VX_MPS,
-    "controllers": CONTROLLERS})
+                           summarize=functools.partial(experiments.walk_summary, after_s=CONFIG.warmup_s))
+path = experiments.write_results("standardized_task", trials, config=CONFIG, controllers=CONTROLLERS)
 print(f"wrote {len(trials)} trials to {path}")
 trials[["controller", "seed", "failed", "mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m",
         "cot_paper", "realtime_factor"]].round(4)
@@ -98,7 +91,7 @@ trials[["controller", "seed", "failed", "mean_vx_mps", "vy_variance", "yaw_drift
 # Mean ± standard deviation over the seeds (with one seed the standard deviation is undefined).
 # `vy_variance` is the variance of the CoM lateral velocity over the walk after the start-up, in
 # m²/s², the paper's metric; `yaw_drift_deg` is the change of heading over the whole walk;
-# `cot_paper` is the paper's cost of transport (notebook 08 treats it properly, over 50 s).
+# `cot_paper` is the paper's cost of transport (notebook 10 treats it properly, over 50 s).
 
 # %%
 metrics_cols = ["mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m", "cot_paper", "mean_trunk_height_m"]
@@ -119,7 +112,7 @@ long = experiments.timeseries(trajectories, ["vx", "vy"])
 colours = experiments.palette(long["controller"])
 fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
 sns.lineplot(data=long, x="t", y="vx", hue="controller", palette=colours, errorbar="sd", ax=axes[0])
-axes[0].axhline(COMMAND_VX_MPS, color="k", linestyle="--", label=f"command {COMMAND_VX_MPS} m/s")
+axes[0].axhline(CONFIG.command_vx_mps, color="k", linestyle="--", label=f"command {CONFIG.command_vx_mps} m/s")
 axes[0].set(ylabel="forward velocity vx (m/s)", title="Standardized task: forward CoM velocity (flat ground)")
 sns.lineplot(data=long, x="t", y="vy", hue="controller", palette=colours, errorbar="sd", ax=axes[1])
 for ctrl, var in PAPER["vy_variance"].items():
@@ -129,7 +122,7 @@ for ctrl, var in PAPER["vy_variance"].items():
 axes[1].set(xlabel="time (s)", ylabel="lateral velocity vy (m/s)",
             title="Standardized task: lateral CoM velocity")
 for ax in axes:
-    ax.axvspan(0, WARMUP_S, color="gray", alpha=0.1)
+    ax.axvspan(0, CONFIG.warmup_s, color="gray", alpha=0.1)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
 fig.tight_layout()
 plt.show()
@@ -160,7 +153,7 @@ plt.show()
 
 # %%
 gait_rows = [{"controller": traj.meta["label"], "seed": traj.meta["seed"],
-              **metrics.gait_pattern(traj.frame, after_s=min(WARMUP_S, DURATION_S / 2), cadence_hz=2.0)}
+              **metrics.gait_pattern(traj.frame, after_s=min(CONFIG.warmup_s, CONFIG.duration_s / 2), cadence_hz=2.0)}
              for traj in trajectories]
 pd.DataFrame(gait_rows).groupby("controller", sort=False).mean(numeric_only=True).drop(columns="seed").round(2)
 
@@ -171,20 +164,21 @@ pd.DataFrame(gait_rows).groupby("controller", sort=False).mean(numeric_only=True
 # rate (software rendering: about 0.3 s per frame).
 
 # %%
-width, height = VIDEO_SIZE
-first = {traj.meta["label"]: traj for traj in trajectories if traj.meta["seed"] == SEEDS[0]}
-videos = {label: experiments.video(traj, fps=VIDEO_FPS, width=width, height=height,
-                                   start_s=min(WARMUP_S, DURATION_S - VIDEO_S), duration_s=VIDEO_S)
+width, height = VIDEO.size
+first = {traj.meta["label"]: traj for traj in trajectories if traj.meta["seed"] == CONFIG.seeds[0]}
+start_s = min(CONFIG.warmup_s, CONFIG.duration_s - VIDEO.duration_s)
+videos = {label: experiments.video(traj, fps=VIDEO.fps, width=width, height=height, start_s=start_s,
+                                   duration_s=VIDEO.duration_s)
           for label, traj in first.items()}
-media.show_videos(videos, fps=VIDEO_FPS)
+media.show_videos(videos, fps=VIDEO.fps)
 
 # %% [markdown]
 # ## Try it
 #
-# 1. Command a faster walk, `COMMAND_VX_MPS = 0.8`. Predict first: which controller's lateral
-#    variance grows more, and does either fall?
-# 2. Give the planner more candidates, `MPC_PLANNER = dataclasses.replace(MPC_PLANNER, n_samples=64)`
-#    (import `dataclasses`). Does the MPC's lateral variance move toward the paper's RL value, and
-#    what happens to the real-time factor in the table?
-# 3. Set `WARMUP_S = 0.0`. Which statistics change most, and why does the start-up inflate the
-#    lateral variance more for one controller than for the other?
+# 1. Command a faster walk, `CONFIG = dataclasses.replace(CONFIG, command_vx_mps=0.8)`. Predict first:
+#    which controller's lateral variance grows more, and does either fall?
+# 2. Give the planner more candidates, `MPC_PLANNER = dataclasses.replace(MPC_PLANNER, n_samples=64)`.
+#    Does the MPC's lateral variance move toward the paper's RL value, and what happens to the
+#    real-time factor in the table?
+# 3. Set `CONFIG = dataclasses.replace(CONFIG, warmup_s=0.0)`. Which statistics change most, and why does
+#    the start-up inflate the lateral variance more for one controller than for the other?

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # 10 · Falling, getting up, and how each controller uses its joints
+# # 12 · Falling, getting up, and how each controller uses its joints
 #
 # **What you will learn.** What each controller does after a push big enough that its trunk touches
 # the ground (the paper's failure): does it get back on its feet and resume walking? The paper
@@ -20,42 +20,31 @@
 # measure both: recovery after the smallest push (of a ladder of forces) that makes each controller
 # fall, and the RMS torque and range of motion per joint kind while walking and under ±x pushes.
 #
-# **How long it takes.** On this 2-core machine. Falls: per controller and seed, pushes of
+# **How long it takes.** On a 2-core machine, for 10 evaluation seeds. Falls: per controller and seed, pushes of
 # increasing force until one fails, each trial about 14 s (8 s watched after the push). MPC (about
 # 0.7× real time) needs 2 to 3 minutes per seed, depending on how many rungs of the ladder it
-# survives; PPO (about 30× real time) under a minute. Joint usage reuses notebook 04's walks and
-# notebook 05's pushes from the cache (about 6 more minutes of MPC without them); videos about a
-# minute: **about 6 minutes** (measured, from an empty cache). Fast mode (`GO1STUDY_FAST=1`): 1
+# survives; PPO (about 30× real time) under a minute. Joint usage reuses notebook 07's walks and
+# notebook 08's pushes from the cache (about 6 more minutes of MPC without them); videos about a
+# minute: **about 30 minutes** (an estimate from the real-time factors). Fast mode (`GO1STUDY_FAST=1`): 1
 # seed, short trials, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
-FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0, 1, 2], [0])
-#: The fall: a push along FALL_DIRECTION, trying each force (N) in turn until the robot fails;
-#: the paper's −x push nearly grounded the RL robot's base already at 150 N.
-FALL_DIRECTION = "-x"
-FALL_FORCES_N = fastmode.pick((300.0, 450.0, 600.0, 800.0, 1000.0, 1300.0), (400.0, 1000.0))
-PUSH_DURATION_S = 0.2
-#: Push timing as in notebook 05 (s); how long the recovery is watched after the push (s).
-EARLIEST_S = fastmode.pick(4.0, 0.5)
-SPREAD_S = fastmode.pick(2.0, 0.2)
-WATCH_AFTER_S = fastmode.pick(8.0, 1.0)
-#: Joint usage: the walks of notebook 04 and the 150 N ±x pushes of notebook 05 (same settings, so
-#: they come from the cache when those notebooks ran).
-WALK_S = fastmode.pick(20.0, 2.0)
-WARMUP_S = fastmode.pick(2.0, 0.5)
-USAGE_PUSH_N = 150.0
-USAGE_AFTER_PUSH_S = fastmode.pick(3.0, 0.8)
-#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+#: The falls: seeds, a push along fall_direction trying each of fall_forces_n (N) in turn until the
+#: robot fails (the paper's −x push nearly grounded the RL robot's base already at 150 N), and the
+#: push's timing (fall.after_push_s: how long the recovery is watched). Joint usage: the walks of
+#: notebook 07 (usage_walk) and the 150 N ±x pushes of notebook 08 (usage_push), the same trials, so
+#: they come from the cache when those notebooks ran.
+CONFIG = fastmode.pick(experiments.RecoveryConfig.paper(), experiments.RecoveryConfig.fast())
+#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Videos of the falls: frame rate, size in pixels, simulated seconds from just before the push.
-VIDEO_FPS = fastmode.pick(20, 5)
-VIDEO_SIZE = fastmode.pick((320, 240), (96, 72))
-VIDEO_S = fastmode.pick(4.0, 0.4)
+VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=4.0), experiments.VideoConfig.fast())
 
 # %%
+import dataclasses  # noqa: F401  (the "Try it" exercises use it)
+
 import matplotlib.pyplot as plt
 import mediapy as media
 import pandas as pd
@@ -66,11 +55,12 @@ sns.set_theme(style="whitegrid")
 CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
 labels = [c.label for c in CONTROLLERS]
 colours = experiments.palette(labels)
+WALK = CONFIG.usage_walk
 
 # %% [markdown]
 # ## Making each controller fall
 #
-# `experiments.first_failing_push` pushes with each force of `FALL_FORCES_N` in turn and stops at the
+# `experiments.first_failing_push` pushes with each force of `CONFIG.fall_forces_n` in turn and stops at the
 # first trial in which a part of the robot other than the feet touches the ground after the push
 # (the runner's failure; the trial goes on, so the recovery can be watched). The definitions of a
 # fall and a recovery, verbatim from `experiments.recovery_summary`:
@@ -83,17 +73,13 @@ display(Markdown(experiments.recovery_definitions().replace("``", "`") +
 # %%
 rows, falls = [], {}
 for spec in CONTROLLERS:
-    for seed in SEEDS:
-        sc, traj = experiments.first_failing_push(
-            spec, FALL_DIRECTION, FALL_FORCES_N, seed=seed, duration_push_s=PUSH_DURATION_S, duration_s=0.0,
-            earliest_s=EARLIEST_S, spread_s=SPREAD_S, after_push_s=WATCH_AFTER_S)
+    for seed in CONFIG.seeds:
+        sc, traj = experiments.first_failing_push(spec, CONFIG.fall_direction, CONFIG.fall_forces_n, seed=seed,
+                                                  **CONFIG.fall.timing())
         rows.append({**experiments.trial_row(spec, sc, traj), **experiments.recovery_summary(traj)})
         falls[(spec.label, seed)] = traj
 recovery = pd.DataFrame(rows)
-path = experiments.write_results("failure_recovery", recovery, config={
-    "seeds": SEEDS, "fall_direction": FALL_DIRECTION, "fall_forces_n": FALL_FORCES_N,
-    "push_duration_s": PUSH_DURATION_S, "earliest_s": EARLIEST_S, "spread_s": SPREAD_S,
-    "watch_after_s": WATCH_AFTER_S, "controllers": CONTROLLERS})
+path = experiments.write_results("failure_recovery", recovery, config=CONFIG, controllers=CONTROLLERS)
 print(f"wrote {len(recovery)} trials to {path}")
 recovery[["controller", "seed", "force_n", "fell", "fall_time_s", "failure_reason", "back_on_feet_s",
           "time_to_stand_s", "final_vx_mps", "final_trunk_height_m", "resumed_walking"]].round(3)
@@ -124,9 +110,10 @@ for (label, seed), traj in falls.items():
     axes[0].plot(t, f["trunk_height"], color=colours[label], alpha=0.8, label=f"{label}, seed {seed}")
     axes[1].plot(t, f["vx"], color=colours[label], alpha=0.8, label=f"{label}, seed {seed}")
 for ax in axes:
-    ax.axvspan(0, PUSH_DURATION_S, color="tab:red", alpha=0.15)
+    ax.axvspan(0, CONFIG.fall.duration_push_s, color="tab:red", alpha=0.15)
 axes[1].axhline(0.5, color="k", linestyle="--", label="command 0.5 m/s")
-axes[0].set(ylabel="trunk height above ground (m)", title=f"Falls: pushes along {FALL_DIRECTION} (force per row above)")
+axes[0].set(ylabel="trunk height above ground (m)",
+            title=f"Falls: pushes along {CONFIG.fall_direction} (force per row above)")
 axes[1].set(xlabel="time since the push starts (s)", ylabel="CoM vx (m/s)", title="Forward velocity through the fall")
 axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
 fig.tight_layout()
@@ -138,20 +125,20 @@ plt.show()
 # The first seed of each controller, from 0.3 s before the push.
 
 # %%
-width, height = VIDEO_SIZE
 videos = {}
 for (label, seed), traj in falls.items():
-    if seed == SEEDS[0]:
+    if seed == CONFIG.seeds[0]:
         push = experiments.trial_push(traj)
         videos[f"{label}: {push.magnitude_n:.0f} N"] = experiments.video(
-            traj, fps=VIDEO_FPS, width=width, height=height, start_s=push.start_s - 0.3, duration_s=VIDEO_S)
-media.show_videos(videos, fps=VIDEO_FPS)
+            traj, fps=VIDEO.fps, width=VIDEO.width, height=VIDEO.height, start_s=push.start_s - 0.3,
+            duration_s=VIDEO.duration_s)
+media.show_videos(videos, fps=VIDEO.fps)
 
 # %% [markdown]
 # ## Joint usage
 #
 # RMS torque and range of motion of each joint kind, all four legs pooled
-# (`experiments.joint_usage`): abduction (`hip` joints), hip flexion (`thigh`) and knee (`calf`).
+# (`metrics.joint_usage`): abduction (`hip` joints), hip flexion (`thigh`) and knee (`calf`).
 # The knee's share is knee / (sum of the three kinds): 1/3 would be perfectly balanced. Note that
 # the knee motors are stronger (35.55 against 23.7 N·m) and carry most of the weight, so a knee share
 # of torque above 1/3 is expected from any gait; the share of motion is closer to what the paper
@@ -159,23 +146,19 @@ media.show_videos(videos, fps=VIDEO_FPS)
 # start-up) and the 150 N ±x pushes (from the push on).
 
 # %%
-walks = [experiments.walk_scenario(seed, duration_s=WALK_S) for seed in SEEDS]
-pushes = [experiments.push_scenario(seed, d, force_n=USAGE_PUSH_N, duration_push_s=PUSH_DURATION_S, duration_s=0.0,
-                                    earliest_s=EARLIEST_S, spread_s=SPREAD_S, after_push_s=USAGE_AFTER_PUSH_S)
-          for d in ("+x", "-x") for seed in SEEDS]
+walks = [experiments.walk_scenario(seed, duration_s=WALK.duration_s, command_vx_mps=WALK.command_vx_mps)
+         for seed in WALK.seeds]
+pushes = [CONFIG.usage_push.scenario(seed, d) for d in ("+x", "-x") for seed in CONFIG.seeds]
 walk_trajs = []
 usage = pd.concat([
     experiments.sweep(CONTROLLERS, walks, keep=walk_trajs,
-                      summarize=lambda traj: experiments.joint_usage_summary(traj, after_s=WARMUP_S))
+                      summarize=lambda traj: experiments.joint_usage_summary(traj, after_s=WALK.warmup_s))
     .assign(condition="walk"),
     experiments.sweep(CONTROLLERS, pushes, summarize=lambda traj: {
         "condition": experiments.push_direction(experiments.trial_push(traj).force_n) + " push",
         **experiments.joint_usage_summary(traj)}),
 ], ignore_index=True)
-path = experiments.write_results("joint_usage", usage, config={
-    "seeds": SEEDS, "walk_s": WALK_S, "warmup_s": WARMUP_S, "usage_push_n": USAGE_PUSH_N,
-    "usage_after_push_s": USAGE_AFTER_PUSH_S, "earliest_s": EARLIEST_S, "spread_s": SPREAD_S,
-    "controllers": CONTROLLERS})
+path = experiments.write_results("joint_usage", usage, config=CONFIG, controllers=CONTROLLERS)
 print(f"wrote {len(usage)} trials to {path}")
 experiments.summary_table(usage, ["knee_torque_share", "knee_motion_share", "rms_torque_abduction_nm",
                                   "rms_torque_hip_nm", "rms_torque_knee_nm"],
@@ -210,8 +193,8 @@ plt.show()
 # %%
 fig, axes = plt.subplots(2, len(labels), figsize=(6 * len(labels), 6), sharey="row", squeeze=False)
 for j, label in enumerate(labels):
-    traj = next(t for t in walk_trajs if t.meta["label"] == label and t.meta["seed"] == SEEDS[0])
-    f = traj.frame[(traj.frame["t"] >= WARMUP_S) & (traj.frame["t"] <= WARMUP_S + fastmode.pick(2.0, 1.0))]
+    traj = next(t for t in walk_trajs if t.meta["label"] == label and t.meta["seed"] == WALK.seeds[0])
+    f = traj.frame[(traj.frame["t"] >= WALK.warmup_s) & (traj.frame["t"] <= WALK.warmup_s + 2.0)]
     for part, kind in zip(("hip", "thigh", "calf"), kinds):
         axes[0, j].plot(f["t"], f[f"q_FR_{part}"] - f[f"q_FR_{part}"].mean(), label=kind)
         axes[1, j].plot(f["t"], f[f"tau_FR_{part}"], label=kind)
@@ -224,8 +207,10 @@ plt.show()
 # %% [markdown]
 # ## Try it
 #
-# 1. Push sideways instead, `FALL_DIRECTION = "+y"`. Predict first: a sideways fall rolls the robot
-#    onto its side. Is getting up from there easier or harder than from a backward sit-down?
-# 2. Watch longer, `WATCH_AFTER_S = 15.0`. Does a controller that stayed down after 8 s ever get up?
+# 1. Push sideways instead, `CONFIG = dataclasses.replace(CONFIG, fall_direction="+y")`. Predict first: a
+#    sideways fall rolls the robot onto its side. Is getting up from there easier or harder than from a
+#    backward sit-down?
+# 2. Watch longer, `dataclasses.replace(CONFIG, fall=dataclasses.replace(CONFIG.fall, after_push_s=15.0))`.
+#    Does a controller that stayed down after 8 s ever get up?
 # 3. Compare `knee_torque_share` with `knee_motion_share`. Which one supports the paper's
 #    "knee-dominant" reading of the RL gait, and why can the two disagree?

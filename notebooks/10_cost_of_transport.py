@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # 08 · Cost of transport over a 50 s walk
+# # 10 · Cost of transport over a 50 s walk
 #
 # **What you will learn.** How much actuator energy each controller spends per unit weight and
 # distance, the dimensionless cost of transport (CoT), computed with the paper's formula over a
@@ -19,25 +19,22 @@
 # make differently: the mass (the paper's 12.0 kg or the model's own) and whether negative
 # (braking) power counts as zero or as |τ·q̇|.
 #
-# **How long it takes.** On this 2-core machine: 3 seeds × 50 s per controller. PPO (about 30× real
-# time) needs about 10 s; MPC (about 0.7× real time) about 4 minutes: **about 4 minutes** in all
-# (measured, from an empty cache). Cached trials make a rerun take seconds. Fast mode
+# **How long it takes.** On a 2-core machine: 10 evaluation seeds × 50 s per controller. PPO (about
+# 30× real time) needs about 20 s; MPC (about 0.7× real time) about 12 minutes: **about 12 minutes**
+# in all (an estimate from the real-time factors). Cached trials make a rerun take seconds. Fast mode
 # (`GO1STUDY_FAST=1`): 1 seed × 2 s with a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
-FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0, 1, 2], [0])
-#: The paper's walk: 50 s at 0.5 m/s along +x on flat ground.
-DURATION_S = fastmode.pick(50.0, 2.0)
-COMMAND_VX_MPS = 0.5
-#: Energy and distance are counted from this time on (s); the paper uses the whole walk.
-COT_AFTER_S = 0.0
-#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+#: The paper's walk: seeds, 50 s at 0.5 m/s along +x on flat ground, and the time from which energy
+#: and distance are counted (after_s; the paper uses the whole walk).
+CONFIG = fastmode.pick(experiments.CotConfig.paper(), experiments.CotConfig.fast())
+#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 
 # %%
+import dataclasses  # noqa: F401  (the "Try it" exercises use it)
 import functools
 
 import matplotlib.pyplot as plt
@@ -74,13 +71,13 @@ PAPER_COT = experiments.PAPER["cot"]
 # d is the net horizontal CoM displacement.
 
 # %%
-scenarios = [experiments.walk_scenario(seed, duration_s=DURATION_S, command_vx_mps=COMMAND_VX_MPS) for seed in SEEDS]
+scenarios = [experiments.walk_scenario(seed, duration_s=CONFIG.duration_s, command_vx_mps=CONFIG.command_vx_mps)
+             for seed in CONFIG.seeds]
 trajectories = []
 trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
-                           summarize=functools.partial(experiments.cot_summary, after_s=COT_AFTER_S))
-path = experiments.write_results("cost_of_transport", trials, config={
-    "seeds": SEEDS, "duration_s": DURATION_S, "command_vx_mps": COMMAND_VX_MPS, "cot_after_s": COT_AFTER_S,
-    "paper_mass_kg": metrics.PAPER_MASS_KG, "gravity": metrics.GRAVITY, "controllers": CONTROLLERS})
+                           summarize=functools.partial(experiments.cot_summary, after_s=CONFIG.after_s))
+path = experiments.write_results("cost_of_transport", trials, config=CONFIG, controllers=CONTROLLERS,
+                                 extra={"paper_mass_kg": metrics.PAPER_MASS_KG, "gravity": metrics.GRAVITY})
 print(f"wrote {len(trials)} trials to {path}; model mass {trials['model_mass_kg'].iloc[0]:.2f} kg")
 trials[["controller", "seed", "failed", "distance_m", "mean_vx_mps", "mean_positive_power_w",
         "cot_paper", "cot_model_mass", "cot_abs"]].round(3)
@@ -108,7 +105,7 @@ sns.barplot(data=long, x="variant", y="cot", hue="controller", palette=colours, 
 for ctrl, value in PAPER_COT.items():
     ax.axhline(value, color=colours.get(ctrl, "k"), linestyle="--", label=f"paper {ctrl}: {value}")
 ax.set(xlabel="CoT variant", ylabel="cost of transport (dimensionless)",
-       title=f"Cost of transport over a {DURATION_S:g} s walk (bars: mean ± std over seeds)")
+       title=f"Cost of transport over a {CONFIG.duration_s:g} s walk (bars: mean ± std over seeds)")
 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
 fig.tight_layout()
 plt.show()
@@ -120,7 +117,7 @@ plt.show()
 # so a steeper line is a more expensive gait. The dashed lines are the paper's CoT at 12.0 kg.
 
 # %%
-energy = pd.concat([experiments.cumulative_energy(traj.frame).assign(controller=traj.meta["label"],
+energy = pd.concat([metrics.cumulative_energy(traj.frame).assign(controller=traj.meta["label"],
                                                                       seed=traj.meta["seed"])
                     for traj in trajectories], ignore_index=True)
 fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -138,9 +135,9 @@ plt.show()
 # %% [markdown]
 # ## Try it
 #
-# 1. Leave out the start-up, `COT_AFTER_S = 5.0`. Predict first: does the CoT of either controller
-#    fall, and which one accelerates more expensively?
-# 2. Walk slower, `COMMAND_VX_MPS = 0.3`. Cost of transport is energy per distance: does walking
-#    slower make it cheaper, or do the servos' holding costs dominate?
+# 1. Leave out the start-up, `CONFIG = dataclasses.replace(CONFIG, after_s=5.0)`. Predict first: does the
+#    CoT of either controller fall, and which one accelerates more expensively?
+# 2. Walk slower, `dataclasses.replace(CONFIG, command_vx_mps=0.3)`. Cost of transport is energy per
+#    distance: does walking slower make it cheaper, or do the servos' holding costs dominate?
 # 3. Which of the three variants changes the RL/MPC ratio the most? What does that say about how
 #    much braking (negative power) each gait does?

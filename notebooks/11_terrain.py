@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # 09 · Slippery and uneven ground
+# # 11 · Slippery and uneven ground
 #
 # **What you will learn.** How the two controllers cope with ground they were not designed for: a
 # slippery floor (foot friction 0.2 instead of 0.6) and uneven terrain (a seeded fractal
@@ -21,37 +21,28 @@
 # planner's internal model contains the same ground (its friction and heightfield), while the
 # policy only ever saw the flat floor.
 #
-# **How long it takes.** On this 2-core machine: 3 scenes × 3 seeds × 20 s per controller; the flat
-# walks are those of notebook 04 and come from the cache if it ran. PPO (about 30× real time) needs
-# about 10 s; MPC (about 0.7× real time) about 4 minutes for the two new scenes (1.5 more without
-# notebook 04's cache); the images and videos a few minutes: **about 8 minutes** in all (measured,
-# from an empty cache). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+# **How long it takes.** On a 2-core machine: 3 scenes × 10 evaluation seeds × 20 s per controller;
+# the flat walks are those of notebook 07 and come from the cache if it ran. PPO (about 30× real
+# time) needs about 20 s; MPC (about 0.7× real time) about 10 minutes for the two new scenes (5 more
+# without notebook 07's cache); the images and videos a few minutes: **about 13 minutes** in all (an
+# estimate from the real-time factors). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 from go1study import model as go1
 
-FAST = fastmode.is_fast()
-SEEDS = fastmode.pick([0, 1, 2], [0])
-DURATION_S = fastmode.pick(20.0, 2.0)
-WARMUP_S = fastmode.pick(2.0, 0.5)
-#: Foot friction of the slippery floor (the authors used 0.1 to 0.3) and the height of the uneven
-#: terrain's bumps, peak to valley (m).
-SLIPPERY_FRICTION = 0.2
-TERRAIN_AMPLITUDE_M = 0.05
-SCENES = {
-    "flat": go1.scene("flat"),
-    "slippery": go1.scene("slippery", foot_friction=SLIPPERY_FRICTION),
-    "uneven": go1.scene("uneven", terrain_amplitude_m=TERRAIN_AMPLITUDE_M),
-}
-#: The planner: go1study.planner.tuned(); in fast mode with experiments.FAST_PLANNER_OVERRIDES.
+#: The walks (seeds, length, start-up), the foot friction of the slippery floor (the authors used
+#: 0.1 to 0.3) and the height of the uneven terrain's bumps, peak to valley (m).
+CONFIG = fastmode.pick(experiments.TerrainConfig.paper(), experiments.TerrainConfig.fast())
+#: The grounds, by name (CONFIG.scenes(): flat, slippery, uneven).
+SCENES = CONFIG.scenes()
+#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
-#: Images and videos: size in pixels (width, height), video length (simulated s) and frame rate.
-IMAGE_SIZE = fastmode.pick((320, 240), (96, 72))
-VIDEO_S = fastmode.pick(5.0, 0.4)
-VIDEO_FPS = fastmode.pick(20, 5)
+#: Images and videos: size in pixels, frame rate and simulated seconds shown.
+VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=5.0), experiments.VideoConfig.fast())
 
 # %%
+import dataclasses  # noqa: F401  (the "Try it" exercises use it)
 import functools
 
 import matplotlib.pyplot as plt
@@ -64,7 +55,8 @@ from go1study import render
 
 sns.set_theme(style="whitegrid")
 CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
-width, height = IMAGE_SIZE
+WALK = CONFIG.walk
+width, height = VIDEO.size
 
 # %% [markdown]
 # ## The three grounds
@@ -86,16 +78,16 @@ pd.DataFrame([vars(s) for s in SCENES.values()]).set_index("name")
 #
 # The standardized walk on each ground, for every seed; one summary row per trial (see
 # `experiments.walk_summary`). `distance_m` is the net horizontal displacement of the CoM over the
-# whole walk; `mean_vx_mps` and `vy_variance` leave out the first `WARMUP_S` seconds.
+# whole walk; `mean_vx_mps` and `vy_variance` leave out the first `CONFIG.walk.warmup_s` seconds.
 
 # %%
-scenarios = [experiments.walk_scenario(seed, duration_s=DURATION_S, scene=scene)
-             for scene in SCENES.values() for seed in SEEDS]
+scenarios = [experiments.walk_scenario(seed, duration_s=WALK.duration_s, command_vx_mps=WALK.command_vx_mps,
+                                       scene=scene)
+             for scene in SCENES.values() for seed in WALK.seeds]
 trajectories = []
 trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
-                           summarize=functools.partial(experiments.walk_summary, after_s=WARMUP_S))
-path = experiments.write_results("terrain", trials, config={
-    "seeds": SEEDS, "duration_s": DURATION_S, "warmup_s": WARMUP_S, "scenes": SCENES, "controllers": CONTROLLERS})
+                           summarize=functools.partial(experiments.walk_summary, after_s=WALK.warmup_s))
+path = experiments.write_results("terrain", trials, config=CONFIG, controllers=CONTROLLERS, extra={"scenes": SCENES})
 print(f"wrote {len(trials)} trials to {path}")
 trials[["controller", "scene", "seed", "failed", "failure_time_s", "distance_m", "mean_vx_mps", "vy_variance",
         "yaw_drift_deg"]].round(3)
@@ -122,9 +114,9 @@ colours = experiments.palette(labels)
 fig, ax = plt.subplots(figsize=(8, 4))
 sns.barplot(data=trials, x="scene", y="distance_m", hue="controller", order=list(SCENES), palette=colours,
             errorbar="sd", capsize=0.1, ax=ax)
-ax.axhline(experiments.PAPER["command_vx_mps"] * DURATION_S, color="k", linestyle="--",
-           label=f"0.5 m/s × {DURATION_S:g} s")
-ax.set(xlabel="ground", ylabel="distance travelled (m)", title=f"Distance in a {DURATION_S:g} s walk per ground "
+ax.axhline(WALK.command_vx_mps * WALK.duration_s, color="k", linestyle="--",
+           label=f"{WALK.command_vx_mps:g} m/s × {WALK.duration_s:g} s")
+ax.set(xlabel="ground", ylabel="distance travelled (m)", title=f"Distance in a {WALK.duration_s:g} s walk per ground "
        "(mean ± std over seeds)")
 ax.legend(fontsize="small")
 plt.show()
@@ -145,7 +137,7 @@ for j, name in enumerate(SCENES):
         sns.lineplot(data=part, x="t", y=col, hue="controller", palette=colours, errorbar="sd", ax=ax,
                      legend=(i == 0 and j == 0))
         if col == "vx":
-            ax.axhline(experiments.PAPER["command_vx_mps"], color="k", linestyle="--")
+            ax.axhline(WALK.command_vx_mps, color="k", linestyle="--")
         ax.set(xlabel="time (s)", ylabel=ylabel, title=f"{name}: {ylabel.split(' (')[0]}")
 fig.tight_layout()
 plt.show()
@@ -156,18 +148,20 @@ plt.show()
 # The first seed of each controller, from the end of the start-up.
 
 # %%
-videos = {traj.meta["label"]: experiments.video(traj, fps=VIDEO_FPS, width=width, height=height,
-                                                start_s=min(WARMUP_S, DURATION_S - VIDEO_S), duration_s=VIDEO_S)
+start_s = min(WALK.warmup_s, WALK.duration_s - VIDEO.duration_s)
+videos = {traj.meta["label"]: experiments.video(traj, fps=VIDEO.fps, width=width, height=height, start_s=start_s,
+                                                duration_s=VIDEO.duration_s)
           for traj in trajectories if traj.meta["scenario"]["scene"]["name"] == "uneven"
-          and traj.meta["seed"] == SEEDS[0]}
-media.show_videos(videos, fps=VIDEO_FPS)
+          and traj.meta["seed"] == WALK.seeds[0]}
+media.show_videos(videos, fps=VIDEO.fps)
 
 # %% [markdown]
 # ## Try it
 #
-# 1. Make the floor slipperier, `SLIPPERY_FRICTION = 0.1`. Predict first: which controller loses more
-#    distance, and does the planner's knowledge of the friction help it?
-# 2. Double the bumps, `TERRAIN_AMPLITUDE_M = 0.10`. At what height do the failures start, and do
-#    they come from the trunk or from a leg touching the ground (see `failure_reason` in `trials`)?
-# 3. Change the terrain's seed, `go1.scene("uneven", terrain_seed=1, ...)`. Is the distance on uneven
-#    ground a property of the controller, or of the particular heightfield?
+# 1. Make the floor slipperier, `CONFIG = dataclasses.replace(CONFIG, slippery_friction=0.1)`. Predict
+#    first: which controller loses more distance, and does the planner's knowledge of the friction help it?
+# 2. Double the bumps, `dataclasses.replace(CONFIG, terrain_amplitude_m=0.10)`. At what height do the
+#    failures start, and do they come from the trunk or from a leg touching the ground (see
+#    `failure_reason` in `trials`)?
+# 3. Change the terrain's seed, `SCENES["uneven"] = go1.scene("uneven", terrain_seed=1, ...)`. Is the
+#    distance on uneven ground a property of the controller, or of the particular heightfield?

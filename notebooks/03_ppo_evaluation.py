@@ -1,0 +1,250 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 03 · Evaluating the PPO walker
+#
+# **What you will learn.** How a trained policy is run through the same closed loop as the MPC
+# (`runner.run`: same model, pushes, logs and failure rule), how the shipped policy does on the
+# paper's standardized task and under 150 N pushes from four directions, which joints it works
+# hardest, what its gait looks like, a small Optuna study (the tuning method the paper used), and
+# what was tried before the shipped recipe was chosen.
+#
+# **How long it takes.** On a 2-core machine: the walks and pushes take a minute or two (PPO runs
+# at about 30× real time), the videos a minute, the Optuna study (6 trials of 200 000 steps) about
+# 12 minutes: **about 15 minutes**. Finished trials are cached, so a rerun takes about a minute.
+# Fast mode (`GO1STUDY_FAST=1`): one seed, short walks and a 2-trial study of 512 steps; well under
+# a minute.
+
+# %% tags=["parameters"]
+from go1study import experiments, fastmode, rl, seeds, tuning
+
+#: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_tuned).
+POLICY_DIR = rl.default_policy_dir()
+#: The standardized walks: evaluation seeds, length and start-up left out of the statistics.
+WALKS = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudyConfig.fast())
+#: The pushes: the paper's 150 N for 0.2 s, at a seed-dependent time, along each direction.
+PUSH = fastmode.pick(experiments.PushTrialConfig.paper(), experiments.PushTrialConfig.fast())
+DIRECTIONS = ("+x", "-x", "+y", "-y")
+#: Optuna: finished trials the study should hold, training steps per trial, the tuning seeds that
+#: score a trial (0-99, disjoint from the evaluation seeds above), the preset it samples around and
+#: its search space.
+OPTUNA_TRIALS = fastmode.pick(6, 2)
+OPTUNA_TIMESTEPS = fastmode.pick(200_000, 512)
+OPTUNA_SEEDS = seeds.tuning_seeds(1)
+OPTUNA_BASE = fastmode.pick(rl.tuned(), rl.fast())
+OPTUNA_SPACE = fastmode.pick(tuning.PPOSearchSpace(),
+                             tuning.PPOSearchSpace(n_steps=(64, 128), batch_size=(64, 128), n_epochs=(1, 2)))
+#: Videos: frame rate, size in pixels and simulated seconds of the walk.
+VIDEO = fastmode.pick(experiments.VideoConfig(width=480, height=360), experiments.VideoConfig.fast())
+
+# %%
+import dataclasses  # noqa: F401  (the "Try it" exercises use it)
+import json
+
+import matplotlib.pyplot as plt
+import mediapy as media
+import numpy as np
+import pandas as pd
+import seaborn as sns
+
+from go1study import ablations, configdoc, metrics
+
+pd.set_option("display.max_colwidth", 100)
+sns.set_theme(style="whitegrid")
+
+# %% [markdown]
+# ## Evaluation through the runner
+#
+# A policy is evaluated exactly like the MPC: through `runner.run`, the same closed loop, pushes
+# and logging (`rl.PPOController` builds the observation from the runner's simulation with the
+# env's own code). A PPO policy is a Gaussian: the controller applies either its mean action or a
+# sample of it, with the noise seeded by the trial's seed so that every trial is reproducible. The
+# policy folder says which (`evaluation.json`); both are evaluated here. The standardized task:
+# walk along +x at 0.5 m/s on flat ground, one walk per seed; statistics skip the start-up. The
+# bars are a mean forward velocity within 0.5 ± 0.05 m/s and no failure; the paper's RL has a
+# lateral velocity variance of 0.0012 m²/s².
+
+# %%
+evaluation_file = POLICY_DIR / rl.POLICY_FILES["evaluation"]
+evaluation = json.loads(evaluation_file.read_text()) if evaluation_file.is_file() else {"deterministic": True}
+print("action mode of the policy folder:", evaluation)
+other = "sampled actions" if evaluation["deterministic"] else "mean action"
+specs = [experiments.ppo(POLICY_DIR, label="policy"),
+         experiments.ppo(POLICY_DIR, label=f"policy, {other}", deterministic=not evaluation["deterministic"])]
+walks = []
+walk_scenarios = [experiments.walk_scenario(s, duration_s=WALKS.duration_s, command_vx_mps=WALKS.command_vx_mps)
+                  for s in WALKS.seeds]
+walk_table = experiments.sweep(specs, walk_scenarios, keep=walks,
+                               summarize=lambda traj: experiments.walk_summary(traj, after_s=WALKS.warmup_s))
+cols = ["controller", "seed", "failed", "failure_time_s", "mean_vx_mps", "vy_variance", "distance_m",
+        "yaw_drift_deg", "mean_trunk_height_m", "cot_paper", "realtime_factor"]
+walk_table[[c for c in cols if c in walk_table]].round(4)
+
+# %%
+paper_vy = experiments.PAPER["vy_variance"]["RL"]
+command = WALKS.command_vx_mps
+bars = walk_table.groupby("controller", sort=False).agg(
+    falls=("failed", "sum"), mean_vx_mps=("mean_vx_mps", "mean"), min_vx_mps=("mean_vx_mps", "min"),
+    max_vx_mps=("mean_vx_mps", "max"), vy_variance=("vy_variance", "mean"))
+bars["vx within 0.5 ± 0.05 in every seed"] = (bars["min_vx_mps"] >= command - 0.05) & (bars["max_vx_mps"] <= command + 0.05)
+bars["paper's RL vy variance"] = paper_vy
+bars.round(4)
+
+# %% [markdown]
+# ### Pushes
+#
+# The paper's push: 150 N for 0.2 s at the trunk's centre of mass along +x, −x, +y and −y, at a
+# seed-dependent time (the same for both controllers given the seed), then 3 s more of walking
+# (`experiments.PushTrialConfig`, the trials of notebook 08). The bar: no failure, and the forward
+# velocity back within 0.1 m/s of the 0.5 m/s command within 2 s after the push ends
+# (`vx_back_to_command_s`, `meets_push_bar`). The definitions of the other numbers, verbatim from
+# the metrics module:
+
+# %%
+print(experiments.push_definitions())
+
+# %%
+push_scenarios = [PUSH.scenario(s, d) for d in DIRECTIONS for s in WALKS.seeds]
+pushed = []
+push_table = experiments.sweep(specs, push_scenarios, summarize=experiments.push_summary, keep=pushed)
+push_cols = ["controller", "direction", "seed", "push_start_s", "failed_after_push", "vx_back_to_command_s",
+             "meets_push_bar", "velocity_overshoot_mps", "settling_time_s", "position_deviation_m"]
+push_table[push_cols].round(3)
+
+# %%
+push_table.groupby(["controller", "direction"], sort=False).agg(
+    trials=("seed", "count"), failures=("failed_after_push", "sum"),
+    meets_push_bar=("meets_push_bar", "sum"),
+    mean_vx_back_to_command_s=("vx_back_to_command_s", lambda s: s[np.isfinite(s)].mean()))
+
+# %% [markdown]
+# ### Joint usage
+#
+# The paper finds its RL policy knee-dominant. RMS actuator torque per joint kind over the
+# evaluation walks (all four legs pooled, start-up skipped), and the knee's share of the sum
+# (1/3 would be balanced):
+
+# %%
+usage = pd.DataFrame([{"controller": traj.meta["label"], "seed": traj.meta["seed"],
+                       **metrics.joint_usage(traj.frame, after_s=WALKS.warmup_s)} for traj in walks])
+torque = usage.melt(id_vars=["controller", "seed"],
+                    value_vars=["rms_torque_abduction_nm", "rms_torque_hip_nm", "rms_torque_knee_nm"],
+                    var_name="joint kind", value_name="rms_torque_nm")
+torque["joint kind"] = torque["joint kind"].str.removeprefix("rms_torque_").str.removesuffix("_nm")
+fig, ax = plt.subplots(figsize=(7, 3.5))
+sns.barplot(data=torque, x="joint kind", y="rms_torque_nm", hue="controller", ax=ax)
+ax.set(xlabel="joint kind", ylabel="RMS torque (N·m)", title="PPO policy: RMS torque per joint kind, standardized walk")
+plt.show()
+usage.groupby("controller", sort=False)[["rms_torque_abduction_nm", "rms_torque_hip_nm", "rms_torque_knee_nm",
+                                         "knee_torque_share", "knee_motion_share"]].mean().round(3)
+
+# %% [markdown]
+# ### The gait
+#
+# How the feet meet the ground over the same walks (`metrics.gait_pattern`): the fraction of time
+# each foot is down (a trot: about 0.5 each), how often each diagonal pair agrees (a trot: near 1),
+# and how often a foot follows the 2 Hz schedule of the reward's gait term.
+
+# %%
+cadence = rl.load_config(POLICY_DIR).env.reward.gait_cadence_hz
+gait_rows = [{"controller": traj.meta["label"],
+              **metrics.gait_pattern(traj.frame, after_s=WALKS.warmup_s, cadence_hz=cadence)} for traj in walks]
+pd.DataFrame(gait_rows).groupby("controller", sort=False).mean().round(2)
+
+# %% [markdown]
+# ## Videos
+#
+# The policy walking (the first evaluation seed), then taking the +x push (from half a second
+# before the push; the red arrow marks the push while it acts). Look for a gait: diagonal feet
+# lifting together on the 2 Hz clock, no knee dragging.
+
+# %%
+media.show_video(experiments.video(walks[0], fps=VIDEO.fps, width=VIDEO.width, height=VIDEO.height,
+                                   duration_s=VIDEO.duration_s), fps=VIDEO.fps)
+
+# %%
+videos = experiments.push_videos([t for t in pushed if t.meta["label"] == "policy"], seed=WALKS.seeds[0],
+                                 direction="+x", fps=VIDEO.fps, size=VIDEO.size,
+                                 duration_s=min(VIDEO.duration_s, 0.5 + PUSH.duration_push_s + 2.0))
+media.show_videos(videos, fps=VIDEO.fps)
+
+# %% [markdown]
+# ## Tuning with Optuna
+#
+# The paper tuned PPO with Optuna through rl-zoo3. `tuning.tune_ppo` samples learning rate,
+# rollout length, batch size, epochs, clip range, γ, GAE λ, entropy bonus and initial log std
+# around `rl.tuned()` (the search space, `tuning.PPOSearchSpace`, below), trains each trial for a
+# fixed number of steps and scores it by a short walk through the runner:
+# `score = survived fraction × max(0, 1 − |mean vx − 0.5| / 0.5)` (1: perfect tracking without a
+# fall). The study lives in an SQLite file under the cache, so it resumes after an interruption
+# and several processes can share it:
+# `python -m go1study.tuning ppo --trials 20 --timesteps 300000` in two shells works on one study.
+# Here the study is filled up to `OPTUNA_TRIALS` finished trials (a rerun adds none).
+
+# %%
+configdoc.config_table(OPTUNA_SPACE)
+
+# %%
+import optuna  # noqa: E402  (the optional [tune] extra; `make venv` installs it)
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+storage = tuning.default_storage("ppo_study")
+study = tuning.tune_ppo(OPTUNA_TRIALS, OPTUNA_TIMESTEPS, storage=storage, study_name="ppo_study",
+                        base=OPTUNA_BASE, space=OPTUNA_SPACE, eval_seeds=list(OPTUNA_SEEDS),
+                        eval_duration_s=fastmode.pick(5.0, 1.0), max_total_trials=OPTUNA_TRIALS)
+print(f"study in {storage}: {len(study.trials)} trials; best score {study.best_value:.3f} (trial "
+      f"{study.best_trial.number})")
+trials = tuning.trials_frame(study)
+trials
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.5))
+sns.scatterplot(data=trials, x="learning_rate", y="score", hue="n_steps", ax=axes[0])
+axes[0].set(xscale="log", xlabel="learning rate", ylabel="score (0–1)", title="Optuna trials: score by learning rate")
+sns.scatterplot(data=trials, x="number", y="score", ax=axes[1])
+axes[1].set(xlabel="trial", ylabel="score (0–1)", title=f"Optuna trials of {OPTUNA_TIMESTEPS:,} steps each")
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# The best trial's config, ready to train for longer (`tuning.config_from_params`):
+
+# %%
+best_cfg = tuning.config_from_params(OPTUNA_BASE, study.best_params, timesteps=rl.tuned().total_timesteps)
+pd.DataFrame({"field": list(study.best_params), "best trial": [getattr(best_cfg, k) for k in study.best_params],
+              "rl.tuned()": [getattr(rl.tuned(), k) for k in study.best_params]}, dtype=object)
+
+# %% [markdown]
+# ## What was tried
+#
+# The reward terms, training pushes, training lengths, seeds and action modes measured before
+# `rl.tuned()` was chosen, one row per trained variant (`data/ablations/ppo_recipe.csv`, written by
+# `python -m go1study.ablations write`; its `.meta.json` says what each column means and how the
+# rows were measured). `changed_fields` is relative to `rl.tuned()`; `chosen` marks the shipped
+# recipe. Falls and the push bar are counts of the trials run (`walks_n`, `push_n`).
+
+# %%
+recipe = ablations.read("ppo_recipe")
+recipe[["variant", "changed_fields", "total_timesteps", "seed", "action", "walks_n", "walk_falls", "push_n",
+        "push_falls", "push_met_bar", "walk_vx_min_mps", "walk_vx_max_mps", "diag_pairs_fl_rr", "diag_pairs_fr_rl",
+        "heldout_push_n", "heldout_push_falls", "chosen"]]
+
+# %% [markdown]
+# ## Try it
+#
+# 1. Evaluate a policy trained in notebook 02: set `POLICY_DIR` to its folder (printed there).
+#    Predict first: does a shorter training run fail more pushes, or walk more slowly?
+# 2. Push harder: `PUSH = dataclasses.replace(PUSH, force_n=250.0)`. Which direction fails first,
+#    and does the sampled-action mode survive more pushes than the mean action?
+# 3. Give the Optuna study more steps per trial (`OPTUNA_TIMESTEPS = 500_000`). Do the best
+#    hyperparameters move towards `rl.tuned()`, or was the short budget deciding the winner?

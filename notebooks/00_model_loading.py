@@ -5,9 +5,9 @@
 #       extension: .py
 #       format_name: percent
 #   kernelspec:
-#     display_name: Python 3
+#     display_name: Python (go1study)
 #     language: python
-#     name: python3
+#     name: go1study
 # ---
 
 # %% [markdown]

@@ -122,17 +122,18 @@ def tuned() -> PPOConfig:
     On top of :func:`go1study.env.default_config`'s reward: an ``alive`` bonus of 1 per step, the
     narrow velocity kernel ``tracking_fine`` at weight 1 and the foot-load schedule
     ``contact_schedule`` at weight 2 (the MPC's ``contact_schedule`` residual as a reward). The envs
-    run in :class:`go1study.vecenv.WorkerVecEnv`, which trains the same numbers as one
-    ``DummyVecEnv`` and uses every core; ``python -m go1study.rl train --preset tuned`` takes about
-    15 minutes on 2 cores. The variants tried (reward, pushes, length, seed):
-    ``data/ablations/ppo_recipe.csv``.
+    run batched (:mod:`go1study.batchenv`: each core's share stepped together in C, the same env as
+    ``Go1Walk-v0`` to the constraint solver's tolerance). The shipped policy was trained with
+    ``vec_env="workers"`` (:class:`go1study.vecenv.WorkerVecEnv`, the numbers of one
+    ``DummyVecEnv``), otherwise this config, in about 15 minutes on 2 cores. The variants tried
+    (reward, pushes, length, seed): ``data/ablations/ppo_recipe.csv``.
     """
     env = go1env.default_config()
     reward = dataclasses.replace(env.reward, alive=1.0, tracking_fine=1.0, contact_schedule=2.0)
     return PPOConfig(
         total_timesteps=3_750_000,
         n_envs=16,
-        vec_env="workers",
+        vec_env="batched",
         learning_rate=3e-4,
         n_steps=256,
         batch_size=512,

@@ -22,7 +22,8 @@
 # **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_tuned`)
 # and takes seconds. With `RETRAIN = True` it retrains both presets from scratch on a 2-core
 # machine: `rl.tuned()` (3.75 million steps, its envs stepped on both cores) took 15 minutes alone
-# and reproduced the shipped weights exactly; `rl.paper()` (1 million steps, one env, so many small
+# with `vec_env="workers"`, the shipped policy's setting, and reproduced the shipped weights exactly
+# (the preset now steps its envs batched: the same env, not the same bits); `rl.paper()` (1 million steps, one env, so many small
 # updates) about 17 minutes: **about 35 minutes**. A folder that already holds a policy trained
 # with the same config is reused. Fast mode (`GO1STUDY_FAST=1`) trains `rl.fast()`, 2 048 steps on
 # 2 envs: seconds.
@@ -122,10 +123,11 @@ reward
 # them. The same from a shell: `python -m go1study.rl train --preset tuned --out DIR`.
 #
 # `rl.tuned()` steps its 16 envs in two shares at once, one in this process and one in a worker
-# process (`vec_env="workers"`, `go1study.vecenv`); that trains exactly what one process stepping
-# all 16 would, 1.42 times faster here (`python benchmarks/bench_train.py --timesteps 200000
-# --vec-env dummy,workers`). A folder that already holds a policy trained with the same config is
-# reused (`tuning.ensure_trained`).
+# process, each share's physics in one `mujoco.rollout` call per control step (`vec_env="batched"`,
+# `go1study.batchenv`): the same env as `Go1Walk-v0` to the constraint solver's tolerance. The
+# shipped policy was trained with `vec_env="workers"` (`go1study.vecenv`), which trains exactly what
+# one process stepping all 16 would; `python benchmarks/bench_train.py` times the two side by side.
+# A folder that already holds a policy trained with the same config is reused (`tuning.ensure_trained`).
 
 # %%
 trained = {}

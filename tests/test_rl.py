@@ -109,8 +109,11 @@ def test_the_shipped_policy_loads_and_acts():
 
 
 def test_the_shipped_policy_was_trained_with_the_tuned_preset():
-    # Notebook 02 reuses the shipped folder as the result of training rl.tuned(): they must agree.
-    assert rl.load_config(paths.POLICY_DIR / "ppo_tuned") == rl.tuned()
+    # The shipped policy is rl.tuned() trained with the two-process vec env of the same envs; the
+    # preset now steps them batched (the same env to solver tolerance, tests/test_batchenv.py).
+    shipped = rl.load_config(paths.POLICY_DIR / "ppo_tuned")
+    assert shipped.vec_env in ("workers", "batched")
+    assert shipped == dataclasses.replace(rl.tuned(), vec_env=shipped.vec_env)
 
 
 def test_cli_trains_a_preset(tmp_path):
@@ -134,7 +137,7 @@ def test_paper_preset_is_the_papers_ppo():
 
 def test_tuned_preset_trains_with_pushes_on_many_envs():
     cfg = rl.tuned()
-    assert cfg.n_envs >= 8 and cfg.vec_env == "workers"
+    assert cfg.n_envs >= 8 and cfg.vec_env == "batched"
     assert cfg.env.push.enabled and cfg.env.push.max_force_n >= 150.0
     assert cfg.batch_size <= cfg.n_steps * cfg.n_envs
 
@@ -181,17 +184,17 @@ def test_train_rejects_a_non_config(tmp_path):
 def test_bench_train_prints_the_ratio_last():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
                           "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64",
-                          "--vec-env", "dummy,workers"],
+                          "--vec-env", "workers,batched"],
                          capture_output=True, text=True, timeout=180, check=True)
     lines = [line.strip() for line in out.stdout.strip().splitlines()]
     assert re.fullmatch(r"ratio train/raw: \d+\.\d\d", lines[-1]), lines[-1]
     # One measurement per vectorized env, side by side, then the speedup of the second over the first.
     assert sum(line.startswith("raw vec-env steps/s") for line in lines) == 2
     assert sum(line.startswith("PPO training env steps/s") for line in lines) == 2
-    assert any(re.fullmatch(r"training speedup workers/dummy: \d+\.\d\d", line) for line in lines)
+    assert any(re.fullmatch(r"training speedup batched/workers: \d+\.\d\d", line) for line in lines)
 
 
 def test_bench_train_rejects_an_unknown_vec_env():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
                           "--vec-env", "dummy,ray"], capture_output=True, text=True, timeout=60)
-    assert out.returncode != 0 and "'ray'" in out.stderr and "dummy, workers, subproc" in out.stderr
+    assert out.returncode != 0 and "'ray'" in out.stderr and "dummy, workers, batched, subproc" in out.stderr

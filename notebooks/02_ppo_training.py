@@ -23,10 +23,10 @@
 # and takes seconds. With `RETRAIN = True` it retrains both presets from scratch on a 2-core
 # machine: `rl.tuned()` (3.75 million steps, its envs stepped on both cores) took 15 minutes alone
 # with `vec_env="workers"`, the shipped policy's setting, and reproduced the shipped weights exactly
-# (the preset now steps its envs batched: the same env, not the same bits); `rl.paper()` (1 million steps, one env, so many small
-# updates) about 17 minutes: **about 35 minutes**. A folder that already holds a policy trained
-# with the same config is reused. Fast mode (`GO1STUDY_FAST=1`) trains `rl.fast()`, 2 048 steps on
-# 2 envs: seconds.
+# (the preset now steps its envs batched: the same env, not the same bits); `rl.paper()` (1 million
+# steps, one env, so many small updates) about 17 minutes: **about 35 minutes**. A folder that
+# already holds a policy trained with the same config is reused. Fast mode (`GO1STUDY_FAST=1`)
+# trains `rl.fast()`, 2 048 steps on 2 envs: seconds.
 
 # %% tags=["parameters"]
 from go1study import fastmode, rl

@@ -13,21 +13,27 @@
 # %% [markdown]
 # # 13 · Results: the paper's claims, one by one
 #
-# **What you will learn.** How every claim of the paper holds up in this reproduction: one row per
-# claim (the ten rows of the paper's results, split where a claim has several parts), with the
-# paper's RL and MPC values, ours (mean ± standard deviation over seeds, with the number of trials)
-# and a verdict. Nothing is simulated here: the notebook reads the per-trial tables that notebooks
-# 07 to 12 wrote (`data/results/*.csv` after a full run; the fast-mode cache after a fast run, so
-# fast runs never touch the shipped results).
+# **What you will learn.** How every claim of the paper holds up in this reproduction, and how
+# sure we can be: one row per claim (the ten rows of the paper's results, split where a claim has
+# several parts), with the paper's values, ours (mean with its 95 % interval; falls as *k of n*),
+# the difference with its interval, a named test, Holm's correction across all claims, and a
+# verdict a reviewer can check: `agrees`, `disagrees` or `inconclusive`. Then every difference in one
+# forest plot, and which settling-time verdicts depend on the settling band. Nothing is simulated
+# here: the notebook reads the per-trial tables that notebooks 07 to 12 wrote (`data/results/*.csv`
+# after a full run; the fast-mode cache after a fast run, so fast runs never touch the shipped
+# results).
 #
-# **How long it takes.** A few seconds, in full and in fast mode. The tables it reads take about
-# 2 hours of a 2-core machine to make in full (an estimate; see each notebook's first cell).
+# **How long it takes.** About half a minute in full mode (the bootstrap of the four largest-push
+# claims, 1999 resamples each), a few seconds in fast mode. The tables it reads take about 2 hours
+# of a 2-core machine to make in full (an estimate; see each notebook's first cell).
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
 
 #: Said beside the folder the tables are read from.
 MODE_NOTE = fastmode.pick("", " (fast mode: smoke-test numbers)")
+#: Bootstrap resamples of the largest-push claims (their p-values are no smaller than 1 / (resamples + 1)).
+CURVE_RESAMPLES = fastmode.pick(1999, 199)
 
 # %%
 import matplotlib.pyplot as plt
@@ -43,7 +49,8 @@ print(f"reading results from {experiments.results_dir()}{MODE_NOTE}")
 # ## What there is to read
 #
 # Each table, the notebook that writes it, and the record written beside it: when, from which
-# commit, in which mode, and how many trials. A missing table makes its claims "not run".
+# commit, in which mode, and how many trials. A missing table makes its claims `inconclusive`, and
+# their reason names the notebook that makes it.
 
 # %%
 tables = experiments.load_results()
@@ -58,72 +65,94 @@ pd.DataFrame(records).astype({"rows": "Int64"})
 # %% [markdown]
 # ## The claims table
 #
-# How to read a row:
+# One row per claim. How to read it:
 #
-# * **paper RL / paper MPC**: the paper's number, or its statement where it gives none;
-# * **ours RL / ours MPC**: mean ± standard deviation over trials (`n` trials; `∞` counts a
-#   settling time still outside its band at the end of the window, left out of the mean);
-# * **test**: the ordering the paper reports, as a comparison of our means (for the terrain rows, RL
-#   on one ground against RL on another, since the paper tested only RL there);
-# * **verdict**: `agrees` when our means are ordered as the paper's are, `disagrees` when they are
-#   reversed; `(within noise)` when, with two or more trials a side, the difference is under twice its
-#   standard error; `(1 trial, no error bar)` when a side has a single trial; `not run` when the
-#   table is missing. The verdict is about the direction of each claim, not about matching the
-#   paper's magnitudes: compare those in the two value columns.
+# * **paper_says**: the paper's direction in words; **paper_rl / paper_mpc**: its numbers or statements;
+# * **ours_rl / ours_mpc**: mean [95 % t interval] over trials; falls and recoveries as *k of n*; the
+#   largest push as the force at 50 % survival [cluster-bootstrap interval]; a settling time that
+#   never settles counts as the whole window. **n_rl / n_mpc**: trials (RL pooled over its trained
+#   policies; each policy on its own in `rl_by_policy`);
+# * **compared, diff [diff_ci_low, diff_ci_high]**: the difference tested (RL − MPC for most rows; RL
+#   on one ground against RL on another for the terrain rows, where the paper tested RL only) and
+#   its 95 % interval;
+# * **test_name, p_value, p_holm**: the named test, its p-value, and Holm's adjustment over every
+#   claim, which keeps the chance of any false verdict at 5 %;
+# * **verdict**: `agrees` when the difference has the paper's sign and p_holm <= 0.05, `disagrees`
+#   when it has the opposite sign with p_holm <= 0.05, `inconclusive` otherwise. The rows "both
+#   controllers recover" are counts: `agrees` only when no trial fell. **why** says it in a sentence.
 #
-# The definitions behind each metric (overshoot, settling time, position deviation, fall and
-# recovery, the cost-of-transport variant) are stated in the notebook that measured it.
+# Response metrics (deviation, overshoot, settling time) come only from trials that did not fall;
+# the falls are their own rows. The paper calls MPC's ±y response a "smaller deviation (larger
+# overshoot)", which contradicts itself, so both readings are rows (4b-i / 4b-ii, 4e-i / 4e-ii):
+# at most one of each pair can agree.
 
 # %%
-claims = experiments.claims_table(tables)
+claims = experiments.claims_table(tables, curve_resamples=CURVE_RESAMPLES)
 print("wrote", experiments.write_results("claims", claims))
-claims[["claim", "experiment", "metric", "paper RL", "paper MPC", "ours RL", "ours MPC", "test", "verdict"]]
+claims[["claim", "metric", "paper_says", "ours_rl", "ours_mpc", "n_rl", "n_mpc", "diff", "diff_ci_low",
+        "diff_ci_high", "test_name", "p_value", "p_holm", "verdict"]]
 
 # %%
-claims["verdict"].str.extract(r"^(agrees|disagrees|tie|not run)")[0].value_counts().rename("claims").to_frame()
+verdicts = claims["verdict"].value_counts().reindex(list(experiments.VERDICTS), fill_value=0)
+verdicts.rename("claims").to_frame()
 
 # %% [markdown]
-# ## Magnitudes against the paper
+# ## Why each verdict
 #
-# For the claims where the paper gives a number for a controller, our mean against the paper's
-# (log scales; on the diagonal, ours equals the paper's). Points far off the diagonal are where the
-# reproduction's magnitudes differ, whatever the verdict on the ordering.
+# The reason in one sentence, and what else the data says (the paper's own procedure for the
+# largest push, skids, joints in the order of their use, how many trials never settled):
 
 # %%
-numeric = []
-for _, row in claims.iterrows():
-    for ctrl in ("RL", "MPC"):
-        try:
-            paper = float(row[f"paper {ctrl}"])
-        except ValueError:
-            continue
-        ours = row[f"ours {ctrl} mean"]
-        if np.isfinite(ours) and ours > 0:
-            numeric.append({"claim": row["claim"], "controller": ctrl, "paper": paper, "ours": ours})
-numeric = pd.DataFrame(numeric, columns=["claim", "controller", "paper", "ours"])
-fig, ax = plt.subplots(figsize=(6, 6))
-if not numeric.empty:
-    colours = experiments.palette(numeric["controller"])
-    sns.scatterplot(data=numeric, x="paper", y="ours", hue="controller", palette=colours, s=70, ax=ax)
-    for _, r in numeric.iterrows():
-        ax.annotate(r["claim"], (r["paper"], r["ours"]), textcoords="offset points", xytext=(5, 3), fontsize=8)
-    lo = min(numeric["paper"].min(), numeric["ours"].min()) / 2
-    hi = max(numeric["paper"].max(), numeric["ours"].max()) * 2
-    ax.plot([lo, hi], [lo, hi], color="gray", linestyle="--", label="ours = paper")
-    ax.set(xscale="log", yscale="log", xlim=(lo, hi), ylim=(lo, hi))
-    ax.legend(fontsize="small")
-ax.set(xlabel="paper value (claim's units)", ylabel="our mean (claim's units)",
-       title="Our means against the paper's numbers, per claim")
+claims[["claim", "why", "notes"]]
+
+# %% [markdown]
+# ## Every difference at a glance
+#
+# Each claim's difference with its 95 % interval. The units differ from row to row, so each is
+# drawn in % of its reference side's mean (the MPC's, or the right-hand side's), and counts in
+# percentage points. The colour is the paper's direction (blue: the left-hand side lower, red:
+# higher, grey: no falls); an interval entirely on the paper's side of zero is an agreement.
+
+# %%
+fig = experiments.forest_plot(claims)
 plt.show()
+
+# %% [markdown]
+# ## Does the settling band change a verdict?
+#
+# A settling time depends on the band that counts as settled. Every settling-time verdict again,
+# for bands of 0.05, 0.1 and 0.2 m/s, the other claims kept in Holm's family; `changes` marks a
+# verdict that depends on the band.
+
+# %%
+sensitivity = experiments.settling_sensitivity(tables, base=claims, curve_resamples=CURVE_RESAMPLES)
+sensitivity
+
+# %% [markdown]
+# ## One trained policy or several
+#
+# The RL result belongs to the training recipe, not to one run of it: each trained policy's value
+# (pooled in the table above), so that the policy-to-policy spread is in sight.
+
+# %%
+claims[["claim", "metric", "rl_by_policy"]]
+
+# %% [markdown]
+# ## What differs from the paper's setup
+#
+# Written beside each claim it bears on (`differs_from_paper`); here each difference with its claims:
+
+# %%
+pd.DataFrame([{"difference": text, "claims": ", ".join(c.id for c in experiments.CLAIMS if key in c.differs)}
+              for key, text in experiments.DIFFERENCES.items()])
 
 # %% [markdown]
 # ## Try it
 #
-# 1. Make a verdict stricter: in `experiments.evaluate_claim` the noise check uses twice the standard
-#    error. Predict which rows would turn "within noise" at three times, then check by filtering
-#    `claims` yourself from the tables in `tables`.
-# 2. Rerun notebook 07 with more seeds (`CONFIG = dataclasses.replace(CONFIG, seeds=tuple(range(10)))`)
-#    and then this notebook. Which
-#    "within noise" verdicts resolve, and which stay?
-# 3. Claim 10 has two rows (torque share and motion share). If they disagree, which measure is closer
-#    to what the paper plotted (read its joint-usage paragraph), and why?
+# 1. Be stricter: `experiments.claims_table(tables, alpha=0.01)`. Predict which verdicts turn
+#    `inconclusive` before you run it, then compare.
+# 2. Claims 10a, 10b and 10c read "knee-dominant" three ways (the knee's share of the torque, the
+#    knee against the hip within RL, the knee's share of the motion). Where they disagree, which is
+#    closer to what the paper plotted (read its joint-usage paragraph)?
+# 3. In the sensitivity table, which verdicts change at 0.05 m/s? Why would a narrow band penalize
+#    the controller whose CoM velocity oscillates more within a stride?

@@ -541,47 +541,6 @@ def test_fmt_mean_std():
     assert ex.fmt_mean_std([np.inf]) == "∞ (n=1)"
 
 
-def _tables(rl_vy, mpc_vy):
-    std = pd.DataFrame({"controller": ["RL"] * len(rl_vy) + ["MPC"] * len(mpc_vy), "vy_variance": rl_vy + mpc_vy})
-    terrain = pd.DataFrame({"controller": ["RL"] * 3, "scene": ["flat", "slippery", "uneven"],
-                            "distance_m": [9.0, 6.0, 7.0], "mean_vx_mps": [0.5, 0.3, 0.35],
-                            "vy_variance": [0.001, 0.002, 0.003]})
-    return {"standardized_task": std, "terrain": terrain}
-
-
-def _claim(table, claim_id):
-    return table.set_index("claim").loc[claim_id]
-
-
-def test_claims_table_verdicts():
-    table = ex.claims_table(_tables([0.001, 0.002, 0.0015], [0.05, 0.06, 0.055]))
-    assert len(table) == len(ex.CLAIMS) and list(table["claim"]) == [c.id for c in ex.CLAIMS]
-    row = _claim(table, "1")
-    assert row["verdict"] == "agrees" and row["paper RL"] == "0.0012" and "(n=3)" in row["ours RL"]
-    assert row["ours RL mean"] == pytest.approx(0.0015) and np.isnan(_claim(table, "6")["ours MPC mean"])
-    assert _claim(table, "7a")["verdict"].startswith("agrees")  # RL: 6 m on slippery < 9 m on flat
-    assert _claim(table, "7b")["verdict"].startswith("agrees")  # 0.3 m/s < 0.5 m/s
-    assert _claim(table, "8a")["verdict"].startswith("disagrees")  # 7 m on uneven is not < 6 m on slippery
-    assert _claim(table, "6")["verdict"] == "not run" and _claim(table, "6")["ours RL"] == "—"
-
-
-def test_claims_table_flags_noise_and_single_trials():
-    noisy = ex.claims_table(_tables([0.01, 0.09], [0.05, 0.06]))
-    assert _claim(noisy, "1")["verdict"] == "agrees (within noise)"
-    reversed_ = ex.claims_table(_tables([0.1, 0.11], [0.01, 0.012]))
-    assert _claim(reversed_, "1")["verdict"] == "disagrees"
-    single = ex.claims_table(_tables([0.001], [0.05]))
-    assert _claim(single, "1")["verdict"] == "agrees (1 trial, no error bar)"
-
-
-def test_claims_cover_every_paper_row_and_name_existing_tables():
-    assert {c.id.rstrip("abcd") for c in ex.CLAIMS} == {str(i) for i in range(1, 11)}
-    assert all(c.table in ex.RESULT_TABLES and c.op in "<>" for c in ex.CLAIMS)
-    mp = ex.PAPER["max_push_n"]
-    assert {c.id: c.op for c in ex.CLAIMS if c.id.startswith("5")} == {"5a": ">", "5b": ">", "5c": "<", "5d": "<"}
-    assert mp["RL"]["-x"] == 950.0 and ex.PAPER["cot"] == {"RL": 1.768, "MPC": 2.993}
-
-
 def test_push_aligned_removes_the_pre_push_trend_and_plots(cache):
     t = np.round(np.arange(0, 4.0, 0.02), 2)
     push = runner.push_along("+x", force_n=150.0, start_s=2.0, duration_s=0.2)

@@ -18,7 +18,9 @@ Notebooks 07 to 13 are built from this package, one module per concern:
 * :mod:`~go1study.experiments.figures`: tidy time series, the push figure, videos;
 * :mod:`~go1study.experiments.results`: results tables with their provenance records;
   :mod:`~go1study.experiments.tables`: mean ± std per group;
-* :mod:`~go1study.experiments.claims`: :data:`PAPER`, :data:`CLAIMS` and :func:`claims_table`.
+* :mod:`~go1study.experiments.pushcurve`: the largest push as a survival curve (:func:`max_push_curve`);
+* :mod:`~go1study.experiments.claims`: :data:`PAPER`, :data:`CLAIMS`, :func:`claims_table` (each claim
+  put to a named test), :func:`settling_sensitivity` and :func:`forest_plot`.
 
 Every public name is re-exported here: ``experiments.run_cached(...)``.
 """
@@ -54,12 +56,14 @@ from go1study.experiments.scenarios import (
     walk_scenario,
 )
 from go1study.experiments.summaries import (
+    SETTLING_BANDS_MPS,
     cot_summary,
     joint_usage_summary,
     push_definitions,
     push_summary,
     recovery_definitions,
     recovery_summary,
+    settling_band_column,
     walk_summary,
 )
 from go1study.experiments.trials import (
@@ -103,6 +107,17 @@ from go1study.experiments.maxpush import (
     max_push_sweep,
     monotonicity_violations,
 )
-from go1study.experiments.claims import CLAIMS, PAPER, Claim, claims_table, evaluate_claim
+from go1study.experiments.claims import (
+    CLAIMS,
+    DIFFERENCES,
+    PAPER,
+    VERDICTS,
+    Claim,
+    claims_table,
+    evaluate_claim,
+    forest_plot,
+    settling_sensitivity,
+)
+from go1study.experiments.pushcurve import PushCurveConfig, max_push_curve
 from go1study.metrics import cumulative_energy, joint_usage
 from go1study.runner import PUSH_DIRECTIONS, Push, Scenario, Trajectory, push_along

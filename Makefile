@@ -6,6 +6,7 @@
 #                each notebook's wall time to outputs/study_times.csv; then builds the book and
 #                redraws the README's results section from the new data/results/
 #   make book    the reader's edition: a static HTML site of the executed notebooks in outputs/book/
+#   make lab     JupyterLab on notebooks/ (the .py notebooks open as notebooks, go1study kernel)
 #   make bench   env steps/s through Gymnasium against raw mj_step
 #
 # `make study FAST=1` runs the whole study in fast mode (a smoke run of the full pipeline); its
@@ -29,7 +30,7 @@ STUDY_OUT := outputs/notebooks$(if $(FAST),_fast)
 STUDY_TIMES := outputs/study_times$(if $(FAST),_fast).csv
 BOOK_OUT := outputs/book$(if $(FAST),_fast)
 
-.PHONY: venv test study book bench notebooks clean
+.PHONY: venv test study book lab bench notebooks clean
 
 venv: $(STAMP)
 
@@ -38,12 +39,14 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install "$(TORCH)"
-	$(PY) -m pip install -e '.[tune,cluster,book]'
+	$(PY) -m pip install -e '.[tune,cluster,book,lab]'
+	# The notebooks' kernel, in the venv's prefix (not the user's home): it runs this venv's python.
+	$(PY) -m ipykernel install --sys-prefix --name go1study --display-name 'Python (go1study)'
 	touch $@
 
 # The jupytext py:percent files are the source; the .ipynb files are built (and ignored by git).
 notebooks/%.ipynb: notebooks/%.py $(STAMP)
-	$(VENV)/bin/jupytext --quiet --to ipynb --output $@ $<
+	$(VENV)/bin/jupytext --quiet --to ipynb --set-kernel go1study --output $@ $<
 
 notebooks: $(NOTEBOOKS)
 
@@ -72,6 +75,11 @@ study: $(STAMP) $(NOTEBOOKS)
 # The reader's edition (go1study/book.py) from the executed notebooks of the last `make study`.
 book: $(STAMP)
 	GO1STUDY_FAST=$(FAST) $(PY) -m go1study.book build --notebooks $(STUDY_OUT) --out $(BOOK_OUT)
+
+# JupyterLab on notebooks/ with the repository's config (.jupyter/): the .py sources open as
+# notebooks and edits are saved back to them; the go1study kernel runs them. Open the URL it prints.
+lab: $(STAMP)
+	JUPYTER_CONFIG_DIR=$(CURDIR)/.jupyter $(VENV)/bin/jupyter lab
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_env.py

@@ -2,6 +2,7 @@
 # (tests/test_packaging.py checks that the two agree). Most users need only `make study`
 # or `make test`, which build .venv with pip instead.
 #   conda env create -f environment.yml && conda activate go1study
+#   python -m ipykernel install --sys-prefix --name go1study   # the notebooks' kernel, as make venv does
 name: go1study
 channels:
   - conda-forge
@@ -35,5 +36,7 @@ dependencies:
       # the [book] extra
       - nbconvert==7.17.2
       - playwright==1.65.2
+      # the [lab] extra
+      - jupyterlab==4.6.7
       # the package itself, editable
       - -e .

@@ -285,24 +285,24 @@ def _save_policy(out: Path, model, venv, cfg: PPOConfig, wall_s: float, curve) -
 
     tmp = out / "model.tmp.zip"
     model.save(str(tmp))
-    os.replace(tmp, out / "model.zip")
+    os.replace(tmp, out / POLICY_FILES["weights"])
     if hasattr(venv, "obs_rms"):
         tmp = out / "vecnormalize.pkl.tmp"
         venv.save(str(tmp))
-        os.replace(tmp, out / "vecnormalize.pkl")
-    atomic_write_text(out / "config.json", json.dumps(config_to_dict(cfg), indent=2))
+        os.replace(tmp, out / POLICY_FILES["normalization"])
+    atomic_write_text(out / POLICY_FILES["config"], json.dumps(config_to_dict(cfg), indent=2))
     meta = {"seed": cfg.seed, "total_timesteps": int(model.num_timesteps), "wall_time_s": wall_s,
             "steps_per_s": model.num_timesteps / wall_s, "package_version": go1study.__version__,
             "git_commit": git_commit(), "sb3_version": stable_baselines3.__version__,
             "torch_version": torch.__version__, "mujoco_version": mujoco.__version__,
             "cpu_count": os.cpu_count()}
-    atomic_write_text(out / "meta.json", json.dumps(meta, indent=2))
-    atomic_write_csv(out / "learning_curve.csv", curve)
+    atomic_write_text(out / POLICY_FILES["meta"], json.dumps(meta, indent=2))
+    atomic_write_csv(out / POLICY_FILES["curve"], curve)
 
 
 def load_config(policy_dir: str | Path) -> PPOConfig:
     """The :class:`PPOConfig` a policy folder was trained with."""
-    d = json.loads((Path(policy_dir) / "config.json").read_text())
+    d = json.loads((Path(policy_dir) / POLICY_FILES["config"]).read_text())
     d["env"] = env_config_from_dict(d["env"])
     d["net_arch"] = tuple(d["net_arch"])
     return PPOConfig(**d)
@@ -366,22 +366,22 @@ class PPOController:
 
         from stable_baselines3 import PPO
 
-        from go1study.paths import POLICY_DIR
-
-        policy_dir = Path(policy_dir) if policy_dir is not None else POLICY_DIR / "ppo_tuned"
-        if not (policy_dir / "model.zip").is_file():
+        policy_dir = Path(policy_dir) if policy_dir is not None else default_policy_dir()
+        weights = policy_dir / POLICY_FILES["weights"]
+        if not weights.is_file():
             raise FileNotFoundError(
-                f"no trained policy at {policy_dir} (model.zip missing); train one with "
-                f"`python -m go1study.rl train --preset tuned --out {policy_dir}` or run notebooks/02_ppo_training.py with RETRAIN = True"
+                f"no trained policy at {policy_dir} ({weights.name} missing); train one with "
+                f"`python -m go1study.rl train --preset tuned --out {policy_dir}` or run "
+                f"notebooks/02_ppo_training.py with RETRAIN = True"
             )
         self.policy_dir = policy_dir
         self.config = load_config(policy_dir)
-        self.model = PPO.load(str(policy_dir / "model.zip"), device="cpu")
+        self.model = PPO.load(str(weights), device="cpu")
         self.obs_mean = self.obs_var = None
-        norm = policy_dir / "vecnormalize.pkl"
+        norm = policy_dir / POLICY_FILES["normalization"]
         if self.config.normalize_obs and not norm.is_file():
             raise FileNotFoundError(
-                f"{norm} is missing, but {policy_dir / 'config.json'} says the policy was trained with "
+                f"{norm} is missing, but {policy_dir / POLICY_FILES['config']} says the policy was trained with "
                 f"observation normalization (normalize_obs=true): without those statistics it would act on "
                 f"unnormalized observations. Restore vecnormalize.pkl from the training run, or retrain the "
                 f"folder with `python -m go1study.rl train --preset tuned --out {policy_dir}`")
@@ -399,7 +399,7 @@ class PPOController:
         self._last_action = np.zeros(12)
         self._command = np.zeros(3)
         if deterministic is None:
-            evaluation = policy_dir / "evaluation.json"
+            evaluation = policy_dir / POLICY_FILES["evaluation"]
             deterministic = json.loads(evaluation.read_text()).get("deterministic", True) if evaluation.is_file() \
                 else True
         if not isinstance(deterministic, bool):

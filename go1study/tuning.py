@@ -208,10 +208,10 @@ def evaluate_policy(policy_dir: str | Path, *, seeds: Sequence[int] = (0,), dura
 def trained_with(policy_dir: str | Path, cfg: rl.PPOConfig) -> bool:
     """True when ``policy_dir`` holds a complete policy trained with exactly ``cfg``."""
     d = Path(policy_dir)
-    needed = ["model.zip", "config.json", "meta.json", "learning_curve.csv"]
+    needed = [rl.POLICY_FILES[role] for role in ("weights", "config", "meta", "curve")]
     if not all((d / name).is_file() for name in needed):
         return False
-    saved = json.loads((d / "config.json").read_text())
+    saved = json.loads((d / rl.POLICY_FILES["config"]).read_text())
     return saved == json.loads(json.dumps(config_to_dict(cfg)))
 
 
@@ -293,7 +293,7 @@ def tune_ppo(n_trials: int, timesteps_per_trial: int, *, storage: str | None = N
         cfg = dataclasses.replace(cfg, seed=seed + trial.number)
         out = rl.train(cfg, trials_dir / f"trial_{trial.number:04d}", progress=False)
         ev = evaluate_policy(out, seeds=eval_seeds, duration_s=eval_duration_s)
-        curve = pd.read_csv(out / "learning_curve.csv")
+        curve = pd.read_csv(out / rl.POLICY_FILES["curve"])
         trial.set_user_attr("policy_dir", str(out))
         trial.set_user_attr("effective_batch_size", cfg.batch_size)  # after clipping to the rollout size
         trial.set_user_attr("mean_vx_mps", float(ev["mean_vx_mps"].mean()))

@@ -24,7 +24,6 @@
 # %% tags=["parameters"]
 from go1study import fastmode
 
-FAST = fastmode.is_fast()
 #: Length of the standing video (simulated s) and its frame rate.
 VIDEO_S = fastmode.pick(3.0, 0.3)
 VIDEO_FPS = fastmode.pick(30, 10)

@@ -25,7 +25,6 @@
 # %% tags=["parameters"]
 from go1study import fastmode
 
-FAST = fastmode.is_fast()
 #: The push on the standing robot: force (N) along +y, start and duration (s).
 #: 40 N for 0.2 s is survived; about 60 N tips the standing robot over sideways.
 PUSH_FORCE_N = 40.0

@@ -7,11 +7,12 @@ targets and push forces, ``mj_step(model, data, nstep=n_substeps)`` per env and 
 Python loop, and each env set to the batch's post-reset state wherever the batch reset it. Both run
 in this process on one thread: the batch is one single-threaded ``Rollout``, the shape that
 :func:`go1study.batchenv.make` runs once per core. Blocks of the two loops are interleaved and the
-median of each is reported, so that a background load slows both alike. For reference it also
+median of each is reported; the ratio is the median over blocks of each pair's ratio (a batched
+block and its raw replay run back to back), so that a background load slows both alike. For reference it also
 times the Gymnasium env (``gym.make("go1study/Go1Walk-v0")``) stepped one env at a time. The last
 line is the ratio batched/raw (bar 0.75, goal 0.9).
 
-    python benchmarks/bench_env.py [--steps 300] [--repeats 5] [--n-envs 16]
+    python benchmarks/bench_env.py [--steps 100] [--repeats 11] [--n-envs 16]
 """
 
 from __future__ import annotations
@@ -80,8 +81,8 @@ def gym_block(env: gym.Env, actions: np.ndarray) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--steps", type=int, default=300, help="control steps of the batch per timed block")
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved blocks of each loop")
+    parser.add_argument("--steps", type=int, default=100, help="control steps of the batch per timed block")
+    parser.add_argument("--repeats", type=int, default=11, help="interleaved blocks of each loop")
     parser.add_argument("--n-envs", type=int, default=16, help="envs in the batch")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -124,7 +125,9 @@ def main() -> None:
           f"(blocks: {fmt(raw_rates)})")
     print(f"for reference, Go1Walk-v0 through gym.make, one env: {gym_sps:,.0f} steps/s "
           f"(ratio {gym_sps / raw_sps:.2f})")
-    print(f"ratio env/raw: {batch_sps / raw_sps:.2f}")
+    ratios = [b / r for b, r in zip(batch_rates, raw_rates)]
+    print(f"block ratios: {', '.join(f'{x:.2f}' for x in ratios)}")
+    print(f"ratio env/raw: {statistics.median(ratios):.2f}")
 
 
 if __name__ == "__main__":

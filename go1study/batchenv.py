@@ -44,6 +44,11 @@ _PV_SENSORS = ("trunk_vel_local", "imu_gyro", "com_vel", "trunk_xaxis", "trunk_y
                *(f"foot_pos_{leg}" for leg in go1.LEGS), "failure_contact")
 _VEL, _GYRO, _COM, _X, _Y, _Z, _TRUNK, _FEET = 0, 3, 6, 9, 12, 15, 18, 21
 _FOUND, _DIST = 33, 34
+#: Reward terms in Go1WalkEnv.reward_terms order: three kernels, eight squared terms, gait, schedule.
+_TERM_NAMES = ("tracking_lin_vel", "tracking_fine", "tracking_yaw_rate", "heading", "lin_vel_z", "ang_vel_xy",
+               "orientation", "height", "torques", "action_rate", "pose", "gait", "contact_schedule")
+_SQ_STARTS = np.array([0, 1, 2, 4, 6, 7, 19, 31])  # segments of the squared-term matrix, one per term
+_NSQ = 43
 
 
 def _spec(config: go1env.EnvConfig) -> mujoco.MjSpec:
@@ -130,6 +135,10 @@ class BatchedVecEnv(VecEnv):
         self._acc_cols = np.concatenate([[lay.sensor(f"foot_force_{leg}").start for leg in go1.LEGS],
                                          [lay.sensor(f"force_{m.actuator(i).name}").start for i in range(m.nu)]])
         self._uneven = config.scene.name == "uneven"
+        w = config.reward
+        self._kernel_widths = np.array([w.tracking_sigma, w.tracking_fine_sigma, 0.25])
+        self._weights = np.array([getattr(w, name) for name in _TERM_NAMES])
+        self._sq_cols = np.array([_COM + 2, _GYRO, _GYRO + 1, _X + 2, _Y + 2])
         self._command = np.array([config.command_vx_mps, 0.0, 0.0])
         self._max_steps = int(round(config.episode_s / config.control_dt_s))
         d = self._data
@@ -246,8 +255,8 @@ class BatchedVecEnv(VecEnv):
         self._steps += 1
         self._lifetime_steps += 1
 
-        # MuJoCo resets a simulation that diverges (a bad qpos, qvel or qacc), time included.
-        diverged = np.abs(state[:, 0] - (t0 + self._nstep * self.model.opt.timestep)) > 1e-6
+        # MuJoCo resets a simulation that diverges (a bad qpos, qvel or qacc), its time included.
+        diverged = state[:, 0] < t0 + 0.5 * self.model.opt.timestep
         terms = iter(self.reward_terms(a).values())
         reward = next(terms).copy()
         for value in terms:  # summed in the env's order
@@ -319,65 +328,43 @@ class BatchedVecEnv(VecEnv):
         return np.where(inside, data[vi, ui] * top, 0.0)
 
     def reward_terms(self, action: np.ndarray) -> dict[str, np.ndarray]:
-        """:meth:`Go1WalkEnv.reward_terms` of every env (weights of 0 left out): name -> ``(n_envs,)``.
+        """:meth:`Go1WalkEnv.reward_terms` of every env: name -> ``(n_envs,)``, in the env's order.
 
         Evaluated at the current state, with ``action`` the one that led to it (before
-        ``_last_action`` is updated)."""
+        ``_last_action`` is updated). Few numpy calls: the squared terms come from one product and
+        one segmented sum, the three kernels from one ``exp``."""
         w, pv, st, cmd = self.config.reward, self._pos_vel, self._state, self._command
-        add, mul, exp = np.add.reduce, np.multiply, np.exp
-        out: dict[str, np.ndarray] = {}
-        if w.tracking_lin_vel or w.tracking_fine:
-            dv = pv[:, _COM:_COM + 2] - cmd[:2]
-            err = add(mul(dv, dv), axis=1)
-        if w.tracking_lin_vel:
-            out["tracking_lin_vel"] = w.tracking_lin_vel * exp(-err / w.tracking_sigma)
-        if w.tracking_fine:
-            out["tracking_fine"] = w.tracking_fine * exp(-err / w.tracking_fine_sigma)
-        if w.tracking_yaw_rate:
-            dw = pv[:, _GYRO + 2] - cmd[2]
-            out["tracking_yaw_rate"] = w.tracking_yaw_rate * exp(-(dw * dw) / 0.25)
-        if w.heading:
-            yaw = np.arctan2(pv[:, _X + 1], pv[:, _X])
-            out["heading"] = w.heading * yaw * yaw
-        if w.lin_vel_z:
-            vz = pv[:, _COM + 2]
-            out["lin_vel_z"] = w.lin_vel_z * (vz * vz)
-        if w.ang_vel_xy:
-            wxy = pv[:, _GYRO:_GYRO + 2]
-            out["ang_vel_xy"] = w.ang_vel_xy * add(mul(wxy, wxy), axis=1)
-        if w.orientation:
-            g = pv[:, _X + 2:_Y + 3:3]  # the x- and y-axes' vertical components
-            out["orientation"] = w.orientation * add(mul(g, g), axis=1)
+        add, mul = np.add.reduce, np.multiply
+        n = len(pv)
+        # The kernels: exp(-e / width) for the two velocity widths and the yaw rate.
+        dv = pv[:, _COM:_COM + 2] - cmd[:2]
+        err = add(mul(dv, dv), axis=1)
+        dw = pv[:, _GYRO + 2] - cmd[2]
+        kernels = np.exp(np.stack([-err, -err, -(dw * dw)], axis=1) / self._kernel_widths)
+        # The squared terms: yaw, vz, (wx, wy), (x_z, y_z), height, torques, action change, pose.
         feet_z = pv[:, _FEET + 2:_FEET + 12:3]
         if self._uneven:
             feet_xy = np.stack([pv[:, _FEET:_FEET + 12:3], pv[:, _FEET + 1:_FEET + 12:3]], axis=-1)
             feet_z = feet_z - self._terrain_heights(feet_xy)
-        if w.height:
-            height = pv[:, _TRUNK + 2] - add(feet_z, axis=1) / 4 - self._home_height
-            out["height"] = w.height * (height * height)
-        if w.torques:
-            tau = self._acc[:, 4:]
-            out["torques"] = w.torques * add(mul(tau, tau), axis=1)
-        if w.action_rate:
-            da = action - self._last_action
-            out["action_rate"] = w.action_rate * add(mul(da, da), axis=1)
-        if w.pose:
-            dq = st[:, self._jq] - go1.HOME_JOINTS
-            out["pose"] = w.pose * add(mul(dq, dq), axis=1)
-        if w.gait or w.contact_schedule:
-            # gait.trot_reference_heights and gait.in_stance, from one sine per foot
-            wave = np.sin(2 * np.pi * (self._phase(slice(None))[:, None] + TROT_OFFSETS))
-        if w.gait:
-            gait_err = feet_z - go1.FOOT_RADIUS_M - w.swing_height_m * np.maximum(wave, 0.0)
-            score = add(exp(-mul(gait_err, gait_err) / w.gait_sigma), axis=1) / 4
-            if w.gait_push_grace_s > 0:
-                score[st[:, 0] - self._push_start_t < w.gait_push_grace_s] = 1.0
-            out["gait"] = w.gait * score
-        if w.contact_schedule:
-            load = np.minimum(self._acc[:, :4] / w.contact_force_n, 1.0)
-            stance = np.maximum(wave, 0.0) <= 0
-            out["contact_schedule"] = w.contact_schedule * (add(np.where(stance, load, 1.0 - load), axis=1) / 4)
-        return out
+        sq = np.empty((n, _NSQ))
+        sq[:, 0] = np.arctan2(pv[:, _X + 1], pv[:, _X])
+        sq[:, 1:6] = pv[:, self._sq_cols]
+        sq[:, 6] = pv[:, _TRUNK + 2] - add(feet_z, axis=1) / 4 - self._home_height
+        sq[:, 7:19] = self._acc[:, 4:]
+        np.subtract(action, self._last_action, out=sq[:, 19:31])
+        np.subtract(st[:, self._jq], go1.HOME_JOINTS, out=sq[:, 31:43])
+        squares = np.add.reduceat(mul(sq, sq), _SQ_STARTS, axis=1)
+        # The trot schedule: one sine per foot gives the reference heights and the stance halves.
+        lift = np.maximum(np.sin(2 * np.pi * (self._phase(slice(None))[:, None] + TROT_OFFSETS)), 0.0)
+        gait_err = feet_z - go1.FOOT_RADIUS_M - w.swing_height_m * lift
+        gait = add(np.exp(-mul(gait_err, gait_err) / w.gait_sigma), axis=1) / 4
+        if w.gait_push_grace_s > 0:
+            gait[st[:, 0] - self._push_start_t < w.gait_push_grace_s] = 1.0
+        load = np.minimum(self._acc[:, :4] / w.contact_force_n, 1.0)
+        schedule = add(np.where(lift <= 0, load, 1.0 - load), axis=1) / 4
+        terms = np.concatenate([kernels, squares, gait[:, None], schedule[:, None]], axis=1)
+        terms *= self._weights
+        return dict(zip(_TERM_NAMES, terms.T))
 
     # -- the rest of the VecEnv API -----------------------------------------
     def close(self) -> None:

@@ -113,7 +113,7 @@ def test_reward_terms_match_the_envs():
     terms = batch.reward_terms(second)
     for i, e in enumerate(envs):
         ref = e.reward_terms(second[i])
-        assert set(terms) == {k for k, v in ref.items() if getattr(cfg.reward, k) != 0}
+        assert list(terms) == list(ref)  # the same terms in the same order (the order of the sum)
         for name, value in terms.items():
             assert value[i] == pytest.approx(ref[name], rel=1e-12, abs=1e-12), name
 

@@ -7,7 +7,7 @@
 #                redraws the README's results section from the new data/results/
 #   make book    the reader's edition: a static HTML site of the executed notebooks in outputs/book/
 #   make lab     JupyterLab on notebooks/ (the .py notebooks open as notebooks, go1study kernel)
-#   make bench   env steps/s through Gymnasium against raw mj_step
+#   make bench   the batched training env's steps/s against raw mj_step doing the same physics
 #
 # `make study FAST=1` runs the whole study in fast mode (a smoke run of the full pipeline); its
 # executed notebooks, times and site go to outputs/notebooks_fast/, study_times_fast.csv, book_fast/.

@@ -116,10 +116,11 @@ class BatchedVecEnv(VecEnv):
         self.layout = lay = go1.Layout(self.model)
         self.sensing_model = _sensing_model(self.model, lay)
         self._data = mujoco.MjData(self.model)
-        self._sensing_data = mujoco.MjData(self.sensing_model)
         self._pool = mj_rollout.Rollout(nthread=None)
         self._models, self._datas = [self.model] * n_envs, [self._data]
-        self._sensing_models, self._sensing_datas = [self.sensing_model] * n_envs, [self._sensing_data]
+        # The sensing model has the same sizes, so it shares the one MjData (warmer caches); every
+        # rollout sets the full state, and the main one its warm start.
+        self._sensing_models, self._sensing_datas = [self.sensing_model] * n_envs, [self._data]
         m, n = self.model, n_envs
         self._nstep = config.n_substeps
         self._nstate = mujoco.mj_stateSize(m, _STATE)

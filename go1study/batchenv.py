@@ -11,13 +11,15 @@ over all envs; Python loops only over the envs that start a push or reset on a s
 
 The physics is the env's except for the constraint solver's warm start at the start of each
 control period, which the rollout cannot hand back: it is estimated from the last substep's change
-of velocity. The solver converges to its tolerance from either start, so states agree to about
-1e-9 over a control step and drift apart slowly, as two runs of a chaotic system do
-(``tests/test_batchenv.py`` compares the two side by side).
+of velocity. The solver stops at its tolerance from either start, so velocities agree to about
+1e-6 after a control step and drift apart slowly, as two runs of a chaotic system do
+(``tests/test_batchenv.py`` compares the two side by side; given the env's own warm start, the
+rollout reproduces its step bit for bit).
 
 One batch per process runs on one thread: :func:`make` splits the envs over one process per core
-(:class:`go1study.vecenv.WorkerVecEnv`), the shape that reaches the raw ``mj_step`` rate on every
-core (``benchmarks/bench_env.py``).
+(:class:`go1study.vecenv.WorkerVecEnv`), since two threads in one ``Rollout`` of this size lose
+most of the second core. ``benchmarks/bench_env.py`` times one batch against raw ``mj_step``
+doing the same physics; the sensing step and numpy cost about a quarter on top of the physics.
 """
 
 from __future__ import annotations

@@ -192,14 +192,20 @@ class LogisticFit:
         return expit(self.intercept + self.slope * np.asarray(force_n, dtype=float))
 
     def force_at(self, probability: float) -> float:
-        """The force (N) at which the fitted survival probability is ``probability``; inf when survival
-        does not fall with force."""
+        """The force (N) at which the fitted survival probability falls to ``probability``.
+
+        0 when survival is below ``probability`` even without a push (forces are not
+        negative); ``inf`` when it never falls that low (survival does not fall with force).
+        """
         check_real("probability", probability, min_value=0.0, max_value=1.0, strict_min=True)
         if probability >= 1.0:
             raise ValueError("probability must be < 1")
+        logit = math.log(probability / (1 - probability))
+        if self.intercept <= logit:
+            return 0.0
         if not self.slope < 0:
             return math.inf
-        return float((math.log(probability / (1 - probability)) - self.intercept) / self.slope)
+        return float((logit - self.intercept) / self.slope)
 
 
 def _aggregate(force_n, survived) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -425,6 +431,16 @@ def force_comparison(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
     return cmp, (ea, float(lo[0]), float(hi[0])), (eb, float(lo[1]), float(hi[1]))
 
 
+def fmt_force(force_n: float, low: float, high: float, *, tried: tuple[float, float]) -> str:
+    """A force with its interval, ``"m [lo, hi] N"``, or where it lies beyond the forces ``tried`` (min, max)."""
+    lo_f, hi_f = tried
+    if force_n < lo_f:
+        return f"below the forces tried (< {lo_f:g} N)"
+    if force_n > hi_f:
+        return f"above the forces tried (> {hi_f:g} N)"
+    return f"{statslib.fmt_interval(force_n, low, high)} N"
+
+
 def empirical_survival(trials: pd.DataFrame, *, by: Sequence[str] = ("controller", "direction")) -> pd.DataFrame:
     """Per group and force: ``k`` survived of ``n``, the fraction and its Wilson interval, and the skids and falls."""
     trials = valid_trials(trials)
@@ -494,7 +510,7 @@ def plot_survival_curves(trials: pd.DataFrame, curves: pd.DataFrame | None = Non
     for i, c in enumerate(labels):
         colours.setdefault(c, cycle[i % len(cycle)])
     directions = [d for d in directions if d in set(trials["direction"])]
-    fig, axes = plt.subplots(1, len(directions), figsize=(3.6 * len(directions), 3.4), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(directions), figsize=(3.8 * len(directions), 4.2), sharey=True, squeeze=False)
     for ax, d in zip(axes[0], directions):
         for c in labels:
             colour = colours[c]
@@ -510,7 +526,7 @@ def plot_survival_curves(trials: pd.DataFrame, curves: pd.DataFrame | None = Non
                 r = row.iloc[0]
                 grid = np.linspace(0.0, 1.1 * hi, 200)
                 ax.plot(grid, expit(r["intercept"] + r["slope_per_n"] * grid), color=colour, lw=1.5)
-                if np.isfinite(r["f50_n"]):
+                if r["min_force_n"] <= r["f50_n"] <= r["max_force_n"]:  # not drawn where extrapolated
                     lo, up = r["f50_low"], r["f50_high"]
                     xerr = [[r["f50_n"] - lo], [up - r["f50_n"]]] if np.isfinite(lo) and np.isfinite(up) else None
                     ax.errorbar([r["f50_n"]], [0.5], xerr=xerr, fmt="s", color=colour, ms=5, capsize=3)
@@ -519,7 +535,7 @@ def plot_survival_curves(trials: pd.DataFrame, curves: pd.DataFrame | None = Non
         ax.set_title(f"push along {d.replace('-', '−')}")
         ax.set_xlabel("push force (N), 0.2 s")
         ax.set_ylim(-0.05, 1.05)
-        ax.legend(fontsize=7, loc="lower left")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2)
     axes[0][0].set_ylabel("P(survive)")
     fig.suptitle("Survival probability against push force (squares: 50 % force, 95 % interval)")
     fig.tight_layout()

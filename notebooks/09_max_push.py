@@ -13,18 +13,21 @@
 # %% [markdown]
 # # 09 · The largest push each controller survives
 #
-# **What you will learn.** How to find the maximum allowable push of 0.2 s along ±x and ±y by
-# bisection on the force, what counts as failure (the paper's: any part of the robot other than the
-# four feet touches the ground, whether or not it gets up again), how to check bisection's
-# assumption that failure is monotone in the force, and how our limits compare with the paper's:
-# RL +x 520, −x 950, +y 210, −y 250 N; MPC +x 260, −x 330, +y 290, −y 340 N.
+# **What you will learn.** How large a push of 0.2 s along ±x and ±y each controller survives, as
+# a survival curve: the probability of surviving against the force, from a grid of forces over the
+# evaluation seeds, with the forces at 50 % and 90 % survival and their intervals. What counts as
+# survival (no part of the robot other than the four feet touches the ground, and it walks again),
+# why a robot that skids away on its feet is counted apart, and how our limits compare with the
+# paper's: RL +x 520, −x 950, +y 210, −y 250 N; MPC +x 260, −x 330, +y 290, −y 340 N. Then the
+# paper-like search by bisection, and a check of the assumption it rests on: that failure is
+# monotone in the force.
 #
-# **How long it takes.** On a 2-core machine: 3 evaluation seeds (the paper ran one) × 4 directions
-# per controller, each search about 9 trials of about 8 s (from 0 N and 1200 N down to a 10 N bracket).
-# PPO (about 30× real time) needs under a minute; MPC (about 0.7× real time) about 8 minutes.
-# **About 22 minutes** (measured, from an empty cache) in all; every probe is cached, so an
-# interrupted run resumes where it stopped. Fast mode (`GO1STUDY_FAST=1`): 1 seed, 1.5 s trials, a
-# 300 N bracket, a smaller planner.
+# **How long it takes.** On a 2-core machine, the curves: 10 seeds × 7 forces × 4 directions per
+# controller (280 trials of about 8 s); PPO (about 30× real time) in about a minute and a half, MPC
+# (about 0.7× real time) in about 55 minutes (an estimate from those speeds). The bisections: 3
+# seeds × 4 directions, each about 9 trials, **about 22 minutes** (measured, from an empty cache).
+# Every trial is cached, so an interrupted run resumes where it stopped. Fast mode
+# (`GO1STUDY_FAST=1`): one seed, two directions, 5 forces, short trials, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode
@@ -33,6 +36,11 @@ from go1study import experiments, fastmode
 #: push.after_push_s of walking watched for a failure), the bisection's bracket (lo_n, hi_n, N), the
 #: width at which it stops (tol_n, N) and the most probes per search.
 CONFIG = fastmode.pick(experiments.MaxPushConfig.paper(), experiments.MaxPushConfig.fast())
+#: The survival curves: evaluation seeds, directions, a grid of n_forces forces per controller and
+#: direction (from low to high times the paper's limit), the push's timing and the survival rule.
+CURVE = experiments.PushCurveConfig.study()
+#: Bootstrap resamples of the curves' intervals (whole seeds are resampled).
+CURVE_RESAMPLES = fastmode.pick(1999, 199)
 #: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Video of the smallest push that fails, per controller: frame rate, size in pixels, seconds shown.
@@ -46,13 +54,66 @@ import mediapy as media
 import numpy as np
 import seaborn as sns
 
+from go1study import survival
+
 sns.set_theme(style="whitegrid")
 CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
 PAPER_MAX = experiments.PAPER["max_push_n"]
 DIRECTIONS = CONFIG.directions
 
 # %% [markdown]
-# ## The search
+# ## Survival against force
+#
+# Bisection assumes that a robot which survives a force survives every smaller one. It need not:
+# where in its stride the push lands matters. So each controller is also pushed with a grid of
+# forces along each direction, over the evaluation seeds (`CURVE`, an
+# `experiments.PushCurveConfig`: seeds 100-109, 7 forces from 0.3× to 2× the paper's limit).
+# Each trial is one of three outcomes:
+#
+# * **survived**: no non-foot contact after the push, and vx back within 0.2 m/s of the command
+#   within 2.5 s after it;
+# * **fell**: a non-foot geom touched the ground (the paper's failure);
+# * **skidded**: on its feet, but not walking again in time (pushed away, sliding): not a survival,
+#   counted on its own.
+#
+# A logistic model of survival in force, fitted by Firth's penalized maximum likelihood (finite
+# even when the forces separate survivals from failures completely: `separated`), gives the force
+# at 50 % and at 90 % survival; the intervals resample whole seeds (a cluster bootstrap). A force
+# outside the grid is reported as such, not extrapolated.
+
+# %%
+curve = experiments.max_push_curve({spec.label: spec for spec in CONTROLLERS}, CURVE)
+print("wrote", experiments.write_results("max_push_curve", curve, config=CURVE, controllers=CONTROLLERS))
+curve.groupby(["controller", "direction"])[["survived", "fell", "skidded"]].sum()
+
+# %%
+curves = survival.survival_curves(curve, n_resamples=CURVE_RESAMPLES)
+curves["paper_n"] = [PAPER_MAX.get(c, {}).get(d, np.nan) for c, d in zip(curves["controller"], curves["direction"])]
+for q in ("f50", "f90"):
+    curves[q] = [survival.fmt_force(r[f"{q}_n"], r[f"{q}_low"], r[f"{q}_high"],
+                                    tried=(r["min_force_n"], r["max_force_n"])) for _, r in curves.iterrows()]
+curves[["controller", "direction", "n_seeds", "n_forces", "n_survived", "n_fell", "n_skidded", "f50", "f90",
+        "separated", "paper_n"]]
+
+# %%
+labels = [c.label for c in CONTROLLERS]
+fig = survival.plot_survival_curves(curve, curves, paper=PAPER_MAX, palette=experiments.palette(labels))
+plt.show()
+
+# %% [markdown]
+# The paper's own procedure, read from the same trials: raise the force through the grid until the
+# robot falls (a skid does not stop it, as in the paper), per seed; `non_monotone` marks a seed that
+# survives a larger force after its first failure.
+
+# %%
+paper_way = survival.paper_procedure(curve)
+paper_way.groupby(["controller", "direction"]).agg(
+    median_n=("max_before_fall_n", "median"), seeds=("seed", "count"), non_monotone=("non_monotone", "sum"))
+
+# %% [markdown]
+# ## The paper-like search, by bisection
+#
+# The paper raised the force until the robot failed. A bisection gets there in fewer trials:
 #
 # `experiments.max_push_force` runs the push trial of notebook 08 at `lo_n` and `hi_n`, then halves
 # the bracket until it is narrower than `tol_n`: a probe **survives** when no failure happens from
@@ -74,7 +135,6 @@ results
 # Mean ± standard deviation over seeds of the largest force survived:
 
 # %%
-labels = [c.label for c in CONTROLLERS]
 summary = experiments.summary_table(results, ["max_force_n", "min_failed_force_n"], by=["direction", "controller"],
                                     order={"direction": DIRECTIONS, "controller": labels})
 summary["paper (N)"] = [PAPER_MAX.get(c, {}).get(d, np.nan) for d, c in summary.index]
@@ -155,3 +215,5 @@ if videos:
 # 3. Narrow the bracket, `CONFIG = dataclasses.replace(CONFIG, tol_n=2.0, seeds=(100,))`. How much of
 #    the spread across seeds is the search's tolerance and how much is the gait phase at which the
 #    push lands?
+# 4. Loosen the survival rule, `CURVE = dataclasses.replace(CURVE, rule=survival.SurvivalRule(band_mps=0.3))`.
+#    Which 50 % forces move, and do skids turn into survivals?

@@ -404,8 +404,7 @@ def _curve_row(row: dict, a_rows, b_rows, *, seed: int, curve_resamples: int) ->
     both = pd.concat([a_rows.assign(_side="a"), b_rows.assign(_side="b")])
     shown = {}
     for side, (est, lo, hi), rows in (("a", side_a, a_rows), ("b", side_b, b_rows)):
-        outside = "" if rows["force_n"].min() <= est <= rows["force_n"].max() else " (outside the forces tried)"
-        shown[side] = f"{stats.fmt_interval(est, lo, hi)} N{outside}"
+        shown[side] = survival.fmt_force(est, lo, hi, tried=(rows["force_n"].min(), rows["force_n"].max()))
     per_seed = survival.paper_procedure(both, by=("_side", "policy_seed", "seed"))
     paper_way = per_seed.groupby("_side")["max_before_fall_n"].median()
     skids = {side: int(_bools(r, "skidded").sum()) if "skidded" in r else 0
@@ -623,15 +622,16 @@ def forest_plot(claims: pd.DataFrame, *, ax=None):
         The matplotlib figure.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     rows = claims[np.isfinite(claims["diff"].astype(float))].iloc[::-1]
     if ax is None:
-        fig, ax = plt.subplots(figsize=(7.5, 0.32 * max(len(rows), 4) + 1.2))
+        fig, ax = plt.subplots(figsize=(9.0, 0.32 * max(len(rows), 4) + 1.2))
     else:
         fig = ax.figure
+
     colours = {"<": "tab:blue", ">": "tab:red", "none": "tab:gray"}
     markers = {"agrees": "o", "disagrees": "X", "inconclusive": "D"}
-    seen = set()
     for y, (_, r) in enumerate(rows.iterrows()):
         counts = r["test_name"] == "Fisher exact"
         ref = abs(float(r["reference_mean"])) if np.isfinite(r["reference_mean"]) else np.nan
@@ -642,16 +642,15 @@ def forest_plot(claims: pd.DataFrame, *, ax=None):
         c = colours[r["expected"]]
         if np.isfinite(lo) and np.isfinite(hi):
             ax.plot([lo, hi], [y, y], color=c, lw=1.5)
-        label = {"<": "paper: left side lower", ">": "paper: left side higher", "none": "paper: no falls"}[
-            r["expected"]]
-        ax.scatter([d], [y], color=c, marker=markers.get(r["verdict"], "o"), zorder=3,
-                   label=label if label not in seen else None)
-        seen.add(label)
+        ax.scatter([d], [y], color=c, marker=markers.get(r["verdict"], "o"), s=36, zorder=3)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_yticks(range(len(rows)))
     ax.set_yticklabels([f"{r['claim']}: {r['metric'][:38]}" for _, r in rows.iterrows()], fontsize=7)
     ax.set_xlabel("difference, % of the reference side's mean (counts: percentage points)")
-    ax.set_title("Each claim's difference with its 95 % interval (o agrees, X disagrees, ◆ inconclusive)")
-    ax.legend(fontsize=7, loc="best")
+    ax.set_title("Each claim's difference with its 95 % interval")
+    says = {"<": "paper: lower (left of 0)", ">": "paper: higher (right of 0)", "none": "paper: no falls"}
+    handles = [Line2D([], [], color=colours[k], lw=1.5, label=v) for k, v in says.items()]
+    handles += [Line2D([], [], color="k", marker=m, ls="", label=v) for v, m in markers.items()]
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig

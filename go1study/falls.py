@@ -32,7 +32,8 @@ RULES = {
     "window_s": 1.0,
     "warning_ratio": 3.0,
     "warning_lead_s": 0.15,
-    "mismatch_ratio": 3.0,
+    "leg_contact_window_s": 0.5,
+    "mismatch_tilt_rad": 0.15,
     "hind_stance_min": 0.25,
 }
 
@@ -99,6 +100,60 @@ def plan_log(records: dict[str, np.ndarray], cost: costlib.Cost, *, horizon_step
                          "position_error_m": pos_err, "height_error_m": z_err, "tilt_error_rad": tilt_err})
 
 
+def replay_error(records: dict[str, np.ndarray], model, *, horizon_steps: int, every: int = 10) -> pd.DataFrame:
+    """Where the planning model and the simulation disagree: from every ``every``-th recorded
+    state, the actions that were really applied over the next ``horizon_steps`` replans are rolled
+    out on the planning ``model`` and its trunk compared with the true trunk then.
+
+    Unlike the winning plan's prediction, which later replans overrule, this isolates the model:
+    same start, same actions. Assumes one replan per planning step (the study's setting).
+    Columns: ``t``, ``replay_position_error_m``, ``replay_height_error_m``, ``replay_tilt_error_rad``.
+    """
+    import mujoco
+    from mujoco import rollout as mj_rollout
+
+    R, H = len(records["time"]), horizon_steps
+    starts = np.arange(0, R - H, every)
+    if len(starts) == 0:
+        return pd.DataFrame(columns=["t", "replay_position_error_m", "replay_height_error_m", "replay_tilt_error_rad"])
+    nq, nv = model.nq, model.nv
+    nstate = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    init = np.zeros((len(starts), nstate))
+    init[:, 0] = records["time"][starts]
+    init[:, 1:1 + nq] = records["qpos"][starts]
+    init[:, 1 + nq:1 + nq + nv] = records["qvel"][starts]
+    ctrl = np.stack([records["ctrl"][i:i + H] for i in starts])
+    state, _ = mj_rollout.rollout(model, mujoco.MjData(model), init, ctrl, nstep=H)
+    end = state[:, -1, 1:1 + 7]
+    true = records["qpos"][starts + H, :7]
+    cos_tilt = np.sum(_zaxis(end[:, 3:7]) * _zaxis(true[:, 3:7]), axis=1)
+    return pd.DataFrame({"t": records["time"][starts],
+                         "replay_position_error_m": np.linalg.norm(end[:, :3] - true[:, :3], axis=1),
+                         "replay_height_error_m": end[:, 2] - true[:, 2],
+                         "replay_tilt_error_rad": np.arccos(np.clip(cos_tilt, -1.0, 1.0))})
+
+
+def leg_contacts(records: dict[str, np.ndarray], model) -> np.ndarray:
+    """Whether the robot touched itself (one leg against another, or a leg against the trunk) in
+    the simulation ``model`` at each recorded state: contacts a feet-only planning model lacks."""
+    import mujoco
+
+    layout = go1.Layout(model)
+    robot = np.zeros(model.ngeom, bool)
+    robot[layout.robot_geoms] = True
+    data = mujoco.MjData(model)
+    out = np.zeros(len(records["time"]), bool)
+    for i in range(len(out)):
+        data.qpos[:] = records["qpos"][i]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        n = data.ncon
+        if n:
+            g = data.contact.geom[:n]
+            out[i] = bool((robot[g[:, 0]] & robot[g[:, 1]] & (data.contact.dist[:n] <= 0)).any())
+    return out
+
+
 def _zaxis(quat: np.ndarray) -> np.ndarray:
     """Body z-axis in the world of unit quaternions (w, x, y, z), shape (..., 3)."""
     w, x, y, z = np.moveaxis(quat, -1, 0)
@@ -120,12 +175,15 @@ def gait_window(frame: pd.DataFrame, start_s: float, end_s: float, *, cadence_hz
 
 
 def fall_features(frame: pd.DataFrame, meta: dict, log: pd.DataFrame | None, *,
+                  replay: pd.DataFrame | None = None, leg_contact: pd.DataFrame | None = None,
                   window_s: float = RULES["window_s"]) -> dict | None:
     """What the window before a trial's first fall shows, or None if it did not fall.
 
     Args:
         frame, meta: the trial's :class:`~go1study.runner.Trajectory` frame and meta.
         log: :func:`plan_log` of the trial (None for a controller without records).
+        replay: :func:`replay_error` of the trial.
+        leg_contact: a frame with ``t`` and ``leg_contact`` (:func:`leg_contacts`) per replan.
         window_s: how far before the fall to look (s).
     """
     tf = meta.get("failure_time_s")
@@ -159,34 +217,42 @@ def fall_features(frame: pd.DataFrame, meta: dict, log: pd.DataFrame | None, *,
             peak_position_error_ratio=float(np.nanmax(lw["position_error_m"]) / base_err)
             if lw["position_error_m"].notna().any() else np.nan,
         )
+    if replay is not None and len(replay):
+        rw = replay[(replay["t"] >= tf - window_s - 0.3) & (replay["t"] <= tf)]
+        out["peak_replay_tilt_rad"] = float(rw["replay_tilt_error_rad"].max()) if len(rw) else np.nan
+    if leg_contact is not None and len(leg_contact):
+        recent = leg_contact[(leg_contact["t"] >= tf - RULES["leg_contact_window_s"]) & (leg_contact["t"] <= tf)]
+        out["leg_contact_before_fall"] = bool(recent["leg_contact"].any())
     return out
 
 
 def classify(features: dict) -> str:
-    """One cause for a fall, from :func:`fall_features` and the thresholds :data:`RULES`.
+    """One cause for a fall, from :func:`fall_features` and the thresholds :data:`RULES`, the
+    first rule that holds:
 
     * ``diverged``: the simulation or the action blew up (not a contact).
+    * ``leg_collision``: the legs touched each other (or the trunk) in the simulation within
+      ``leg_contact_window_s`` before the fall: a contact the feet-only planning model lacks.
+    * ``model_mismatch``: replayed on the planning model, the actions really applied tilt the
+      trunk ``mismatch_tilt_rad`` or more away from the simulation's after one horizon.
     * ``gait_collapse``: the hind feet carried the robot less than ``hind_stance_min`` of the
       window (the trot had broken down before the fall).
-    * ``model_mismatch``: the plan never warned (its cost stayed under ``warning_ratio`` × its
-      usual level until less than ``warning_lead_s`` before the contact) while the trunk's
-      predicted pose drifted ``mismatch_ratio`` × further from the truth than usual.
-    * ``unforeseen``: no warning and no unusual prediction error: the fall began beyond what
-      the horizon sees.
-    * ``foreseen``: the plan's cost warned at least ``warning_lead_s`` ahead: the planner saw the
-      fall coming and found no way out (the search or its compute fell short).
+    * ``foreseen``: the winning plan's cost rose above ``warning_ratio`` × its usual level at least
+      ``warning_lead_s`` ahead: the planner saw the fall coming and found no way out.
+    * ``unforeseen``: none of these: the fall began beyond what the horizon sees.
     """
-    reason = features.get("failure_reason", "")
+    reason = features.get("failure_reason") or ""
     if "non-foot" not in reason:
         return "diverged"
+    if features.get("leg_contact_before_fall") is True:
+        return "leg_collision"
+    tilt = features.get("peak_replay_tilt_rad")
+    if tilt is not None and np.isfinite(tilt) and tilt >= RULES["mismatch_tilt_rad"]:
+        return "model_mismatch"
     if features.get("hind_stance", 1.0) < RULES["hind_stance_min"]:
         return "gait_collapse"
-    if "warning_lead_s" not in features:
-        return "unforeseen"
-    if features["warning_lead_s"] >= RULES["warning_lead_s"]:
+    if features.get("warning_lead_s", 0.0) >= RULES["warning_lead_s"]:
         return "foreseen"
-    if features.get("peak_position_error_ratio", 0.0) >= RULES["mismatch_ratio"]:
-        return "model_mismatch"
     return "unforeseen"
 
 

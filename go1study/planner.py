@@ -277,7 +277,15 @@ def fast() -> PlannerConfig:
     return dataclasses.replace(tuned(), n_samples=8, horizon_s=0.2)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast}
+def study() -> PlannerConfig:
+    """The study's MPC, used by every comparison notebook: :func:`tuned` with a yaw-rate term and a
+    stronger heading term in its cost. Plain predictive sampling, one round per replan; chosen in
+    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv``."""
+    cost = costlib.walking().with_weight("yaw_rate", 1.0).with_weight("heading", 3.0)
+    return dataclasses.replace(tuned(), cost=cost)
+
+
+PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study}
 
 
 # --------------------------------------------------------------------------------------

@@ -116,6 +116,8 @@ class RecordedTrial:
 
     trajectory: runner.Trajectory
     plan_log: pd.DataFrame | None
+    replay: pd.DataFrame | None
+    leg_contact: pd.DataFrame | None
     fall: dict | None
     cause: str | None
 
@@ -130,15 +132,18 @@ def recorded_trial(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: 
         traj = runner.run(controller, sc)
         records = controller.recorder.arrays()
         sampler = controller.planner
-        log = None
+        log = replay = None
         if len(records["time"]) > planner_cfg.horizon_steps:
             log = falls.plan_log(records, planner_cfg.cost, horizon_steps=planner_cfg.horizon_steps,
                                  model_cfg=sampler.model_cfg, layout=sampler.layout,
                                  step_ratio=planner_cfg.replan_period_s / planner_cfg.planning_timestep_s)
+            replay = falls.replay_error(records, sampler.model, horizon_steps=planner_cfg.horizon_steps, every=5)
+        sim_model = go1.make_model(sc.scene, sc.model)
+        leg_contact = pd.DataFrame({"t": records["time"], "leg_contact": falls.leg_contacts(records, sim_model)})
     finally:
         controller.close()
-    features = falls.fall_features(traj.frame, traj.meta, log)
-    return RecordedTrial(traj, log, features, falls.classify(features) if features else None)
+    features = falls.fall_features(traj.frame, traj.meta, log, replay=replay, leg_contact=leg_contact)
+    return RecordedTrial(traj, log, replay, leg_contact, features, falls.classify(features) if features else None)
 
 
 def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
@@ -147,7 +152,22 @@ def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str,
     fall: the fall is what the row records, and the rest would cost compute for nothing."""
     cfg = default_config() if cfg is None else cfg
     rec = recorded_trial(planner_cfg, condition, seed, cfg, stop_on_failure=True)
-    return summarize(label, planner_cfg, condition, seed, rec.trajectory, cfg, fall_cause=rec.cause)
+    row = summarize(label, planner_cfg, condition, seed, rec.trajectory, cfg, fall_cause=rec.cause)
+    if rec.replay is not None and len(rec.replay):
+        row["replay_tilt_error_median_rad"] = float(rec.replay["replay_tilt_error_rad"].median())
+        row["replay_tilt_error_p90_rad"] = float(rec.replay["replay_tilt_error_rad"].quantile(0.9))
+    row["leg_contact_fraction"] = float(rec.leg_contact["leg_contact"].mean()) if len(rec.leg_contact) else np.nan
+    for k, v in (rec.fall or {}).items():
+        if k in FALL_FEATURES:
+            row[f"fall_{k}"] = v
+    return row
+
+
+#: The fall features kept in a trial's row (``fall_<name>``), from which :func:`go1study.falls.classify`
+#: gives the cause whenever a table is assembled.
+FALL_FEATURES = ("failure_reason", "geom_body", "heading_change_deg", "roll_rad", "pitch_rad", "hind_stance",
+                 "front_stance", "warning_lead_s", "peak_predicted_cost_ratio", "incurred_over_predicted",
+                 "peak_replay_tilt_rad", "leg_contact_before_fall")
 
 
 def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
@@ -191,7 +211,8 @@ def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str,
 COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time_s", "failure_reason",
            "fall_cause", "mean_vx_mps", "vx_rms_error_mps", "vy_variance", "realtime_factor", "n_samples",
            "iterations", "horizon_s", "replan_period_s", "rollouts_per_s", "planning_steps_per_s", "nthread",
-           "push_start_s", "settling_time_s", "met_push_bar")
+           "push_start_s", "settling_time_s", "met_push_bar", "replay_tilt_error_median_rad",
+           "replay_tilt_error_p90_rad", "leg_contact_fraction") + tuple(f"fall_{k}" for k in FALL_FEATURES)
 
 
 # ----------------------------------------------------------------------------------------
@@ -206,9 +227,9 @@ _TRIAL_SOURCES = {
     "runner.py": ("-", set()),
     "gait.py": ("-", set()),
     "metrics.py": ("-", set()),
-    "falls.py": ("-", {"plot_fall"}),
+    "falls.py": ("-", {"plot_fall", "classify", "RULES"}),
     "reliability.py": ("+", {"ReliabilityConfig", "push_start_s", "scenario", "RecordedTrial", "recorded_trial",
-                             "trial_row", "summarize", "PUSH_CONDITIONS", "CONDITIONS"}),
+                             "trial_row", "summarize", "PUSH_CONDITIONS", "CONDITIONS", "FALL_FEATURES"}),
 }
 
 
@@ -308,7 +329,24 @@ def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, 
             bar.set_postfix_str(f"{label} {c} seed {s}: {'fell' if row['failed'] else 'ok'}")
     if bar is not None:
         bar.close()
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    table["fall_cause"] = classify_falls(table)
+    return table
+
+
+def classify_falls(table: pd.DataFrame) -> pd.Series:
+    """Each row's fall cause from its stored ``fall_*`` features (None where it did not fall), with
+    today's :func:`go1study.falls.classify`: changing the rules needs no rerun."""
+    causes = []
+    for _, r in table.iterrows():
+        if not bool(r["failed"]):
+            causes.append(None)
+            continue
+        feats = {k: r.get(f"fall_{k}") for k in FALL_FEATURES}
+        feats = {k: (None if isinstance(v, float) and np.isnan(v) else v) for k, v in feats.items()}
+        feats["failure_reason"] = feats.get("failure_reason") or r.get("failure_reason")
+        causes.append(falls.classify({k: v for k, v in feats.items() if v is not None}))
+    return pd.Series(causes, index=table.index, dtype=object)
 
 
 def _json_default(x):
@@ -417,20 +455,19 @@ CURVE_SEEDS = (1, 2, 3)
 
 def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
-    and the cost changes the fall analysis pointed to (``_fpW``: ``foot_placement`` weight W;
-    ``_yaw1_h3``: ``yaw_rate`` 1 and ``heading`` 3)."""
+    and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
+    simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
+    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
-    fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
         "paper_it10": dataclasses.replace(paper, iterations=10),
         "tuned": tuned,
         "tuned_it2": dataclasses.replace(tuned, iterations=2),
-        "tuned_fp20": dataclasses.replace(tuned, cost=fp20),
-        "tuned_fp50": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 50.0)),
-        "tuned_fp20_yaw1_h3": dataclasses.replace(
-            tuned, cost=fp20.with_weight("yaw_rate", 1.0).with_weight("heading", 3.0)),
+        "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
+        "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
+        "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }
     # Fast mode: the same planners, each with at most 8 candidates over at most 0.2 s.
     shrink = fastmode.pick(lambda c: c, lambda c: dataclasses.replace(

@@ -23,10 +23,15 @@ def test_bench_mpc_rtf_reports_each_planner():
                           "--duration", "0.05", "--threads", "1", "--push-start", "0.02", "--after-push", "0.03"],
                          capture_output=True, text=True, timeout=180, check=True)
     lines = out.stdout.strip().splitlines()
-    assert len(lines) == 3 * 2 + 1, lines  # three presets x (walk, push), then the summary
+    assert len(lines) == 4 * 2 + 1, lines  # four presets x (walk, push), then the summary
     for line in lines[:-1]:
         assert re.search(r"real-time factor \d+\.\d\d, \d+\.\d ms per replan \(longest \d+\.\d\), "
                          r"refined \d+ % of replans", line), line
     assert sum(line.startswith("refined,") and "refined 100 % of replans" in line for line in lines) == 2
     assert sum(line.startswith("tuned,") and "refined 0 % of replans" in line for line in lines) == 2
-    assert re.fullmatch(r"lowest real-time factor of tuned\(\): \d+\.\d\d", lines[-1]), lines[-1]
+    assert sum(line.startswith("study,") for line in lines) == 2
+    # The last line is the lowest of the study planner's two real-time factors.
+    study = [float(re.search(r"real-time factor (\d+\.\d\d)", line).group(1)) for line in lines if line.startswith("study,")]
+    m = re.fullmatch(r"study planner real-time factor: (\d+\.\d\d)", lines[-1])
+    assert m, lines[-1]
+    assert float(m.group(1)) == min(study)

@@ -65,15 +65,16 @@ def test_gait_window_scores_a_perfect_trot_as_full_agreement():
 
 
 BASE = {"failure_reason": "non-foot ground contact: FL_calf geom 19", "hind_stance": 0.4, "warning_lead_s": 0.0,
-        "peak_position_error_ratio": 1.0}
+        "peak_replay_tilt_rad": 0.01, "leg_contact_before_fall": False}
 
 
 @pytest.mark.parametrize("change, cause", [
     ({}, "unforeseen"),
     ({"failure_reason": "diverged: bad qacc"}, "diverged"),
+    ({"leg_contact_before_fall": True, "peak_replay_tilt_rad": 0.5}, "leg_collision"),
+    ({"peak_replay_tilt_rad": 0.3, "hind_stance": 0.1}, "model_mismatch"),
     ({"hind_stance": 0.1}, "gait_collapse"),
     ({"warning_lead_s": 0.5}, "foreseen"),
-    ({"peak_position_error_ratio": 5.0}, "model_mismatch"),
 ])
 def test_each_rule_picks_its_cause(change, cause):
     assert falls.classify({**BASE, **change}) == cause
@@ -96,5 +97,38 @@ def test_a_real_fall_is_analysed_end_to_end():
     feats = falls.fall_features(traj.frame, traj.meta, log)
     assert feats["failure_time_s"] == traj.failure_time_s
     assert feats["geom_body"] in traj.failure_reason
-    assert falls.classify(feats) in {"gait_collapse", "model_mismatch", "unforeseen", "foreseen"}
+    assert falls.classify(feats) in {"gait_collapse", "model_mismatch", "unforeseen", "foreseen", "leg_collision"}
     ctl.close()
+
+
+def test_replaying_the_applied_actions_on_the_simulation_model_reproduces_the_truth():
+    # The recorder keeps every state and applied action, so the simulation model itself replays
+    # them exactly: whatever error the planning model shows is the model's, not the bookkeeping's.
+    cfg = planner.PlannerConfig(n_samples=4, horizon_s=0.1, nthread=1, planning_cone="pyramidal")
+    ctl = planner.MPCController(cfg, record=True)
+    sc = runner.Scenario(duration_s=0.6, seed=2, log_dt_s=0.01)
+    runner.run(ctl, sc)
+    rec = ctl.recorder.arrays()
+    exact = falls.replay_error(rec, compiled("flat"), horizon_steps=cfg.horizon_steps, every=5)
+    assert len(exact) >= 8
+    # Up to the solver's warm start, which the recorded state leaves out (about 1e-8 m).
+    np.testing.assert_allclose(exact["replay_position_error_m"], 0.0, atol=1e-6)
+    planning = falls.replay_error(rec, ctl.planner.model, horizon_steps=cfg.horizon_steps, every=5)
+    assert planning["replay_position_error_m"].max() > 1e-6  # the pyramidal cone differs somewhere
+    ctl.close()
+
+
+def test_leg_contacts_see_one_leg_against_another():
+    import mujoco
+
+    model = compiled("flat")
+    data = mujoco.MjData(model)
+    go1.reset_to_home(model, data)
+    home = data.qpos.copy()
+    crossed = home.copy()
+    # Swing the left hind leg's abduction far inward, into the right hind leg.
+    lay = go1.Layout(model)
+    crossed[lay.joint_qpos[go1.JOINT_NAMES.index("RL_hip_joint")]] = -0.8
+    crossed[lay.joint_qpos[go1.JOINT_NAMES.index("RR_hip_joint")]] = 0.8
+    rec = {"time": np.array([0.0, 0.01]), "qpos": np.stack([home, crossed])}
+    np.testing.assert_array_equal(falls.leg_contacts(rec, model), [False, True])

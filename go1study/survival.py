@@ -431,6 +431,19 @@ def force_comparison(a: pd.DataFrame, b: pd.DataFrame, *, probability: float = 0
     return cmp, (ea, float(lo[0]), float(hi[0])), (eb, float(lo[1]), float(hi[1]))
 
 
+def coverage(trials: pd.DataFrame, *, min_forces: int = MIN_FORCES, min_seeds: int = 10) -> pd.DataFrame:
+    """Per controller and direction: distinct forces, seeds, policy seeds and trials, and whether
+    the curve has at least ``min_forces`` forces and ``min_seeds`` seeds (``ok``)."""
+    check_int("min_forces", min_forces, min_value=2)
+    check_int("min_seeds", min_seeds, min_value=1)
+    g = valid_trials(trials).groupby(["controller", "direction"], sort=False)
+    out = pd.DataFrame({"n_forces": g["force_n"].nunique(), "n_seeds": g["seed"].nunique(),
+                        "n_policy_seeds": g["policy_seed"].nunique() if "policy_seed" in trials else 0,
+                        "n_trials": g.size()}).reset_index()
+    out["ok"] = (out["n_forces"] >= min_forces) & (out["n_seeds"] >= min_seeds)
+    return out
+
+
 def fmt_force(force_n: float, low: float, high: float, *, tried: tuple[float, float]) -> str:
     """A force with its interval, ``"m [lo, hi] N"``, or where it lies beyond the forces ``tried`` (min, max)."""
     lo_f, hi_f = tried

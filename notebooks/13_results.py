@@ -97,6 +97,13 @@ verdicts = claims["verdict"].value_counts().reindex(list(experiments.VERDICTS), 
 verdicts.rename("claims").to_frame()
 
 # %% [markdown]
+# Where the table falls short of the study's bars (at least 10 trials a side, a p-value wherever
+# both sides have numbers); empty when it meets them all:
+
+# %%
+experiments.bar_problems(claims)
+
+# %% [markdown]
 # ## Why each verdict
 #
 # The reason in one sentence, and what else the data says (the paper's own procedure for the

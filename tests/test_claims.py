@@ -231,3 +231,13 @@ def test_single_controller_claims_and_recovery_counts():
     assert nine["ours_rl"] == "0 of 12 walked again" and nine["ours_mpc"] == "8 of 10 walked again"
     assert nine["verdict"] == "agrees" and nine["diff"] == pytest.approx(-0.8)
     assert table.loc["1", "verdict"] == "inconclusive"  # no standardized_task table
+
+
+def test_bar_problems_name_each_shortfall(table):
+    problems = cl.bar_problems(table.reset_index())
+    short = dict(zip(problems["claim"], problems["problem"]))
+    assert "1" not in short and "3a" not in short and "10b" not in short  # enough trials, a p-value
+    assert short["2a"] == "n_mpc = 9 < 10"  # the MPC trial that fell leaves 9 responses
+    assert {"7a", "9"} <= set(short)  # tables not made: no trials
+    assert "3a" in set(cl.bar_problems(table.reset_index().assign(n_rl=9))["claim"])
+    assert list(cl.bar_problems(pd.DataFrame({"claim": ["1"]}))["problem"])[0].startswith("missing column")

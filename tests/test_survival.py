@@ -118,9 +118,14 @@ def test_fit_approaches_plain_maximum_likelihood_with_many_trials():
     assert fit.force_at(0.5) == pytest.approx(250, abs=8) and fit.force_at(0.9) < fit.force_at(0.5)
 
 
-def test_fit_without_falls_and_bad_input():
+def test_fit_without_falls_or_survivals_and_bad_input():
     fit = sv.fit_logistic([100, 200, 300], [1, 1, 1])
     assert fit.separated and fit.force_at(0.5) == math.inf
+    none = sv.fit_logistic([100, 200, 300, 400], [0, 0, 0, 0])  # even the smallest push is not survived
+    assert none.force_at(0.5) == 0.0 and none.probability([0.0])[0] < 0.5
+    assert sv.fmt_force(0.0, 0.0, 0.0, tried=(100, 400)) == "below the forces tried (< 100 N)"
+    assert sv.fmt_force(math.inf, 1.0, math.inf, tried=(100, 400)) == "above the forces tried (> 400 N)"
+    assert sv.fmt_force(250.0, 230.0, 270.0, tried=(100, 400)) == "250 [230, 270] N"
     with pytest.raises(ValueError, match="two forces"):
         sv.fit_logistic([100, 100], [1, 0])
     with pytest.raises(ValueError, match="probability must be < 1"):
@@ -186,3 +191,12 @@ def test_empirical_survival_and_plot_mark_the_paper():
     verticals = {line.get_xdata()[0] for line in ax.lines if len(set(line.get_xdata())) == 1}
     assert {520.0, 260.0} <= verticals and "N" in ax.get_xlabel()
     matplotlib.pyplot.close(fig)
+
+
+def test_coverage_counts_forces_and_seeds_per_curve():
+    trials = pd.concat([_curve_trials("RL", 380, policy_seeds=(0, 1, 2)), _curve_trials("MPC", 220, seed=1)])
+    cov = sv.coverage(trials).set_index("controller")
+    assert cov.loc["RL", "n_forces"] == 9 and cov.loc["RL", "n_seeds"] == 10 and cov.loc["RL", "n_policy_seeds"] == 3
+    assert cov["ok"].all()
+    few = sv.coverage(trials[trials["seed"] < 105]).set_index("controller")
+    assert not few["ok"].any() and few.loc["MPC", "n_seeds"] == 5

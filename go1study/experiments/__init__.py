@@ -113,6 +113,7 @@ from go1study.experiments.claims import (
     PAPER,
     VERDICTS,
     Claim,
+    bar_problems,
     claims_table,
     evaluate_claim,
     forest_plot,

@@ -609,6 +609,27 @@ def settling_sensitivity(tables: Mapping[str, pd.DataFrame | None] | None = None
     return out
 
 
+def bar_problems(claims: pd.DataFrame, *, min_trials: int = 10) -> pd.DataFrame:
+    """Where a claims table falls short of the study's bars: one row per (claim, problem); empty when none.
+
+    The bars: every column of :data:`COLUMNS`; a verdict from :data:`VERDICTS`; at least
+    ``min_trials`` trials a side (the MPC side only where the claim compares with the MPC); a
+    p-value wherever both sides have numbers.
+    """
+    rows = [{"claim": "—", "problem": f"missing column {c!r}"} for c in COLUMNS if c not in claims.columns]
+    if rows:
+        return pd.DataFrame(rows, columns=["claim", "problem"])
+    for _, r in claims.iterrows():
+        if r["verdict"] not in VERDICTS:
+            rows.append({"claim": r["claim"], "problem": f"verdict {r['verdict']!r} is not one of {VERDICTS}"})
+        for side, needed in (("n_rl", True), ("n_mpc", "MPC" in str(r["compared"]))):
+            if needed and (pd.isna(r[side]) or r[side] < min_trials):
+                rows.append({"claim": r["claim"], "problem": f"{side} = {r[side]} < {min_trials}"})
+        if r["ours_rl"] != "—" and r["ours_mpc"] != "—" and pd.isna(r["p_value"]):
+            rows.append({"claim": r["claim"], "problem": "no p-value although both sides have numbers"})
+    return pd.DataFrame(rows, columns=["claim", "problem"])
+
+
 # ------------------------------------------------------------------ the forest plot
 def forest_plot(claims: pd.DataFrame, *, ax=None):
     """Each claim's difference with its 95 % interval, coloured by the paper's direction.

@@ -13,7 +13,7 @@ from go1study.vecenv import split
 
 #: Short episodes and strong pushes, so that envs terminate and truncate (and auto-reset) within the test.
 CFG = dataclasses.replace(
-    rl.tuned(), n_envs=5, seed=7,
+    rl.tuned(), n_envs=5, seed=7, vec_env="dummy",  # the reference the workers must match
     env=dataclasses.replace(rl.tuned().env, episode_s=0.4,
                             push=go1env.PushConfig(enabled=True, min_force_n=300.0, max_force_n=400.0,
                                                    interval_s=(0.1, 0.3))))

@@ -424,6 +424,44 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)
 
 
+def planning_model_errors(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+                          cfg: ReliabilityConfig | None = None, *, every: int = 5) -> pd.DataFrame:
+    """Where planning models and the simulation disagree along one trial of ``planner_cfg``: the
+    actions really applied, replayed from the recorded states on each candidate planning model
+    (:func:`go1study.falls.replay_error`), summarized per model; plus how often the legs touched
+    each other in the simulation."""
+    cfg = default_config() if cfg is None else cfg
+    sc = dataclasses.replace(scenario(condition, seed, cfg), stop_on_failure=True)
+    controller = plannerlib.MPCController(planner_cfg, record=True)
+    try:
+        runner.run(controller, sc)
+        records = controller.recorder.arrays()
+    finally:
+        controller.close()
+    variants = {
+        "the study's planning model: feet-only collisions, pyramidal cone": dict(feet_only_collisions=True,
+                                                                                 friction_cone="pyramidal"),
+        "feet-only collisions, elliptic cone": dict(feet_only_collisions=True, friction_cone="elliptic"),
+        "every collision, pyramidal cone": dict(feet_only_collisions=False, friction_cone="pyramidal"),
+        "the simulation's model": dict(feet_only_collisions=False, friction_cone=sc.model.friction_cone),
+    }
+    rows = []
+    for name, fields in variants.items():
+        model = go1.make_model(sc.scene, dataclasses.replace(sc.model, timestep_s=planner_cfg.planning_timestep_s,
+                                                             **fields))
+        e = falls.replay_error(records, model, horizon_steps=planner_cfg.horizon_steps, every=every)
+        rows.append({"planning model": name, "replays": len(e),
+                     "median tilt error (deg)": float(np.degrees(e["replay_tilt_error_rad"].median())),
+                     "90th pct tilt error (deg)": float(np.degrees(e["replay_tilt_error_rad"].quantile(0.9))),
+                     "median position error (mm)": float(1e3 * e["replay_position_error_m"].median()),
+                     "90th pct position error (mm)": float(1e3 * e["replay_position_error_m"].quantile(0.9))})
+    out = pd.DataFrame(rows)
+    contact = falls.leg_contacts(records, go1.make_model(sc.scene, sc.model))
+    out.attrs["leg_contact_fraction"] = float(contact.mean())
+    out.attrs["horizon_s"] = planner_cfg.horizon_s
+    return out
+
+
 def rollout_rate(planner_cfg: plannerlib.PlannerConfig, *, duration_s: float = 1.0, seed: int = 0) -> dict:
     """This machine's planning speed on a short flat walk: planning-model steps per wall second
     (inside rollouts, across the planner's threads) and wall time per replan."""
@@ -466,6 +504,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned": tuned,
         "tuned_it2": dataclasses.replace(tuned, iterations=2),
         "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
+        "study": plannerlib.study(),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }

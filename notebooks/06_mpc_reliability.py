@@ -101,8 +101,36 @@ print(falls.classify.__doc__)
 falls.RULES
 
 # %% [markdown]
+# The sweep below ran `tuned()` on three tuning seeds with the recorder on; its falls, with the
+# features each cause was read from:
+
+# %%
+if RERUN:
+    curve_trials = reliability.sweep(reliability.curve_planners(), ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
+else:
+    curve_trials = reliability.read_compute_table()
+before = curve_trials[curve_trials["planner"] == "tuned"]
+before[["seed", "failed", "failure_time_s", "fall_cause", "fall_geom_body", "fall_hind_stance", "fall_front_stance",
+        "fall_heading_change_deg", "fall_warning_lead_s", "fall_peak_replay_tilt_rad", "fall_leg_contact_before_fall",
+        "leg_contact_fraction", "mean_vx_mps"]]
+
+# %% [markdown]
+# Two things stand out. The legs touch each other in the simulation (a hind foot against a front
+# calf, the two hind calves together) in a share of all replans, not only before a fall, while
+# the planning model, which keeps only the feet's contacts to be cheap, lets them pass through
+# each other. And given the very actions that were applied, the planning model drifts from the
+# simulation within one horizon. `planning_model_errors` replays those actions from the recorded
+# states on candidate planning models:
+
+# %%
+errors = reliability.planning_model_errors(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS)
+print(f"legs touching each other in {100 * errors.attrs['leg_contact_fraction']:.1f} % of the replans; "
+      f"errors after one {errors.attrs['horizon_s']} s horizon:")
+errors.round(2)
+
+# %% [markdown]
 # Here is one of those falls, rerun with the recorder on (the simulation is deterministic, so it
-# falls at the same instant as in the table below).
+# falls at the same instant as in the table above).
 
 # %%
 fall = reliability.recorded_trial(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS,
@@ -132,11 +160,6 @@ if fall.fall is not None:
 # rounds per replan ÷ replan period); the real-time factor is what each costs on this machine.
 
 # %%
-if RERUN:
-    curve_planners = reliability.curve_planners()
-    curve_trials = reliability.sweep(curve_planners, ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
-else:
-    curve_trials = reliability.read_compute_table()
 reliability.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
                                               "realtime_factor"]]
 

@@ -203,3 +203,40 @@ media.show_video(frames, fps=VIDEO_FPS)
 #    it. What happens to the level patch around the start?
 # 3. Change `terrain_seed` and compare the printed height range with the one above. Which numbers
 #    change, and which stay the same by construction?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. A servo pushes back with `kp` times its joint error, so under the same weight the error, and
+#    with it the trunk's sag, grows as `kp` shrinks: halving `kp` roughly doubles the sag (the cell
+#    prints both, in millimetres; the soft robot settles lower).
+# 2. The bumps grow threefold, but the patch of radius `terrain_flat_radius_m` around the start is
+#    level by construction: the height under the start stays 0 and the robot still spawns on flat
+#    ground.
+# 3. A new `terrain_seed` draws new bumps, so the height range changes; the grid (rows, columns,
+#    cell size), the amplitude and the level start patch are set by the config and stay the same.
+
+# %% tags=["solution"]
+SOLUTION_S = fastmode.pick(3.0, 1.0)
+standing = {"kp = 50 (default)": runner.run(StandController(), runner.Scenario(scene="flat", duration_s=SOLUTION_S)),
+            "kp = 25": runner.run(StandController(), runner.Scenario(scene="flat", duration_s=SOLUTION_S,
+                                                                    model=go1.ModelConfig(kp=25.0)))}
+for label, traj in standing.items():
+    start_m, end_m = traj.frame["trunk_height"].iloc[0], traj.frame["trunk_height"].iloc[-1]
+    print(f"{label}: trunk height {end_m:.3f} m after {SOLUTION_S:g} s, sag {1000 * (start_m - end_m):.1f} mm")
+
+# %% tags=["solution"]
+rows, terrain_images = [], {}
+for label, scene_cfg in {"amplitude 0.05 m, seed 0": go1.scene("uneven"),
+                         "amplitude 0.15 m, seed 0": go1.scene("uneven", terrain_amplitude_m=0.15),
+                         "amplitude 0.05 m, seed 1": go1.scene("uneven", terrain_seed=1)}.items():
+    m = go1.make_model(scene_cfg)
+    h = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, go1.TERRAIN_NAME)
+    z = m.hfield_data[m.hfield_adr[h]: m.hfield_adr[h] + m.hfield_nrow[h] * m.hfield_ncol[h]] * m.hfield_size[h][2]
+    rows.append({"terrain": label, "cells": f"{m.hfield_nrow[h]} x {m.hfield_ncol[h]}", "lowest_m": z.min(),
+                 "highest_m": z.max(), "height_under_start_m": go1.terrain_height(m, 0.0, 0.0)})
+    d = mujoco.MjData(m)
+    go1.reset_to_home(m, d)
+    terrain_images[label] = render.render_state(m, d, width=WIDTH, height=HEIGHT)
+media.show_images(terrain_images)
+pd.DataFrame(rows).round(3)

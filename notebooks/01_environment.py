@@ -209,3 +209,39 @@ media.show_video(frames, fps=VIDEO_FPS)
 #    lateral velocity and the settling time go up or down, and why friction matters here.
 # 3. Push along `"+x"` instead of `"+y"` with the same force. The trunk is longer than it is wide:
 #    which direction do you expect to be harder to recover from?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. Around 60 N the standing robot tips over sideways: the trunk or a thigh on the pushed side
+#    meets the ground first (`failure_reason` names the geom). The flag never clears: `failed` is
+#    "has failed at or before this row", so a robot that gets up again still counts as a fall.
+# 2. Same impulse, less grip: on the slippery floor the feet slide, less of the push is resisted
+#    by friction, so the peak lateral velocity is higher and it takes longer to settle.
+# 3. Along +x the support polygon is long (the legs are spread along the trunk), so the same push
+#    moves the robot less and it recovers more easily than along +y, where the stance is narrow.
+
+# %% tags=["solution"]
+def pushed(force_n, scene_name="flat", direction="+y"):
+    p = runner.push_along(direction, force_n=force_n, start_s=PUSH_START_S, duration_s=PUSH_DURATION_S)
+    return p, runner.run(StandController(), runner.Scenario(scene=scene_name, duration_s=DURATION_S, pushes=(p,)))
+
+
+rows = []
+for force_n in (PUSH_FORCE_N, 60.0, 80.0):
+    _, trial = pushed(force_n)
+    rows.append({"force_n": force_n, "failed": trial.failed, "failure_time_s": trial.failure_time_s,
+                 "failure_reason": trial.failure_reason, "failed_in_last_row": bool(trial.frame["failed"].iloc[-1])})
+pd.DataFrame(rows)
+
+# %% tags=["solution"]
+rows = []
+for scene_name, direction in [("flat", "+y"), ("slippery", "+y"), ("flat", "+x")]:
+    p, trial = pushed(PUSH_FORCE_N, scene_name, direction)
+    axis = "vy" if direction.endswith("y") else "vx"
+    f = trial.frame
+    r = metrics.push_response(f["t"], f[axis], push_start_s=p.start_s, push_end_s=p.end_s, band=0.05,
+                              window_s=min(2.0, DURATION_S - p.end_s))
+    rows.append({"scene": scene_name, "push": direction, "failed": trial.failed, "peak_speed_mps": f[axis].abs().max(),
+                 "overshoot_mps": r["overshoot"], "settling_time_s": r["settling_time_s"]})
+pd.DataFrame(rows).round(3)

@@ -182,3 +182,44 @@ plt.show()
 #    schedule, what gait does PPO find — and what does the knee's share of torque do?
 # 3. Halve `total_timesteps` of `rl.tuned()`. Where on the learning curve does the return stop
 #    rising, and is the return a good predictor of push survival (see "What was tried" in notebook 03)?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# Each exercise changes one field of the training config; the cell below builds the three
+# variants of the first preset in `TRAIN_PRESETS` and, with `RETRAIN` set, trains them (fast mode:
+# `rl.fast()`, seconds each; a full-size run takes about 15 minutes each on 2 cores). The measured
+# rows of `data/ablations/ppo_recipe.csv` answer what a full run shows:
+#
+# 1. Without training pushes the walk hardly changes, but pushes fail more often: the recipe's
+#    rows with pushes of 0-200 N instead of 100-200 N already fail 6 to 13 of 20 push trials, where
+#    the shipped recipe fails none. Pushes during training are what teach the recovery.
+# 2. Without the gait term nothing asks for a trot: look at `diag_pairs_*` and the knee's share in
+#    notebook 03 for the policy trained here; the recipe table holds no such run (it is the one to
+#    train yourself).
+# 3. The return flattens well before the end, but push survival keeps changing: 3e6 steps fail 2
+#    of 20 pushes, the shipped 3.75e6 none, 4.5e6 and 5e6 one each. The return is a poor predictor
+#    of push survival; hence the push trials in notebook 03.
+
+# %% tags=["solution"]
+from go1study import ablations
+from go1study import env as go1env
+
+base = next(iter(TRAIN_PRESETS.values()))
+variants = {
+    "no training pushes": dataclasses.replace(base, env=dataclasses.replace(base.env, push=go1env.PushConfig())),
+    "gait weight 0": dataclasses.replace(
+        base, env=dataclasses.replace(base.env, reward=dataclasses.replace(base.env.reward, gait=0.0))),
+    "half the steps": dataclasses.replace(base, total_timesteps=base.total_timesteps // 2),
+}
+solution_runs = {}
+if RETRAIN:
+    for label, cfg in variants.items():
+        out, _ = tuning.ensure_trained(cfg, TRAIN_ROOT / f"ppo_variant_{config_hash(cfg)}")
+        curve = pd.read_csv(out / rl.POLICY_FILES["curve"])
+        solution_runs[label] = {"steps": int(curve["timesteps"].iloc[-1]), "last mean return": curve["ep_reward_mean"].iloc[-1],
+                                "folder (POLICY_DIR in notebook 03)": str(out)}
+display(pd.DataFrame(solution_runs).T)
+recipe = ablations.read("ppo_recipe")
+recipe[recipe["variant"].str.contains("pushes 0-200|the preset at")][
+    ["variant", "total_timesteps", "walk_falls", "push_n", "push_falls", "push_met_bar"]]

@@ -248,3 +248,31 @@ recipe[["variant", "changed_fields", "total_timesteps", "seed", "action", "walks
 #    and does the sampled-action mode survive more pushes than the mean action?
 # 3. Give the Optuna study more steps per trial (`OPTUNA_TIMESTEPS = 500_000`). Do the best
 #    hyperparameters move towards `rl.tuned()`, or was the short budget deciding the winner?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. The cell below evaluates the smallest policy notebook 02 trains (`rl.fast()`, 2 048 steps;
+#    it trains in seconds if it is not there yet) on the first walk: it falls or barely moves. A
+#    longer run sits in between; shorter training fails pushes long before it slows the walk.
+# 2. At 250 N the side pushes (±y) fail first: the stance is narrow across the trunk. Compare
+#    the two action modes row by row: sampled actions add noise to every step, which can help or
+#    hurt a recovery, so count the failures rather than trusting one seed.
+# 3. With 500 000 steps a trial (about 10 minutes each on 2 cores) the score measures walking more
+#    than early learning speed, so the winners move towards larger rollouts and smaller learning
+#    rates, nearer `rl.tuned()`: the 200 000-step budget favours fast learners.
+
+# %% tags=["solution"]
+from go1study import paths
+from go1study.io import config_hash
+
+fast_policy, _ = tuning.ensure_trained(rl.fast(), paths.cache_dir() / "policies" / f"ppo_fast_{config_hash(rl.fast())}")
+short = experiments.sweep([experiments.ppo(fast_policy, label="rl.fast(), 2 048 steps"), specs[0]], walk_scenarios[:1],
+                          summarize=lambda traj: experiments.walk_summary(traj, after_s=WALKS.warmup_s))
+short[["controller", "seed", "failed", "failure_time_s", "mean_vx_mps", "distance_m"]].round(3)
+
+# %% tags=["solution"]
+HARD_PUSH = dataclasses.replace(PUSH, force_n=250.0)
+hard = experiments.sweep(specs, [HARD_PUSH.scenario(WALKS.seeds[0], d) for d in DIRECTIONS],
+                         summarize=experiments.push_summary)
+hard.pivot_table(index="direction", columns="controller", values="failed_after_push", aggfunc="sum").loc[list(DIRECTIONS)]

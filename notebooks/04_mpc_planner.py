@@ -172,3 +172,41 @@ plt.show()
 #    (`import dataclasses`). How do the candidates spread, and do any hit the joint range?
 # 3. Give the paper's settings the walking cost:
 #    `dataclasses.replace(planner.paper(), cost=costs.walking())`. Does the walk still fall, and when?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. With 10 candidates (the paper's) there are fewer chances to beat candidate 0, the previous
+#    winner resampled: the table prints which candidate won and how far (RMS, rad) it lies from
+#    candidate 0. The fewer the candidates, the less a plan can change from one replan to the next.
+# 2. Doubling the exploration doubles the spread of the knots around the previous winner; the
+#    cell counts the targets clipped at the joints' control range, which appear as the spread grows.
+# 3. The last table puts the paper's settings with their own cost beside the same settings with
+#    the walking cost. If the second walks further or does not fall within `PAPER_S`, the fall came
+#    from the cost; if both fall, 10 candidates over the paper's horizon are too few as well.
+
+# %% tags=["solution"]
+import dataclasses
+
+rows = []
+for label, cfg in {"FIGURE_PLANNER": FIGURE_PLANNER, "planner.paper()": planner.paper(),
+                   "exploration doubled": dataclasses.replace(FIGURE_PLANNER, exploration=2 * FIGURE_PLANNER.exploration)}.items():
+    s = planner.PredictiveSampler(cfg, scene, seed=0)
+    s.plan(sim_data)
+    s.plan(sim_data)
+    c = s.rollout_candidates()
+    s.close()
+    winner = int(np.argmin(c["costs"]))
+    lo, hi = sim_model.actuator_ctrlrange[:, 0], sim_model.actuator_ctrlrange[:, 1]
+    rows.append({"planner": label, "candidates": s.N, "exploration": cfg.exploration, "winner": winner,
+                 "winner_vs_candidate_0_rad": float(np.sqrt(np.mean((c["ctrl"][winner] - c["ctrl"][0]) ** 2))),
+                 "spread_rad": float(c["knots"].std(axis=0).mean()),
+                 "targets_at_range_limit": int(((c["ctrl"] <= lo + 1e-9) | (c["ctrl"] >= hi - 1e-9)).sum())})
+pd.DataFrame(rows).round(4)
+
+# %% tags=["solution"]
+walking = experiments.run_cached(
+    experiments.mpc(dataclasses.replace(planner.paper(), cost=costs.walking()), label="paper settings, walking cost"),
+    experiments.walk_scenario(0, duration_s=PAPER_S))
+pd.DataFrame([{"planner": t.meta["label"], "failed": t.failed, "failure_time_s": t.failure_time_s,
+               "distance_m": t.frame["x"].iloc[-1] - t.frame["x"].iloc[0]} for t in (paper_traj, walking)]).round(3)

@@ -256,3 +256,41 @@ ablations.read("planner")[["variant", "changed_fields", "base", "walks_n", "walk
 # 3. Try two cross-entropy iterations, `REFINE_PAIR["refined"] = dataclasses.replace(planner.refined(),
 #    refine_iterations=2)`. It triples the rollouts per replan: is what it buys under the push worth
 #    the compute?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# Run around the chosen walker (`chosen`), on the sweep's seeds and length.
+#
+# 1. Replanning less often makes every replan count for more simulated time: the real-time
+#    factor goes up almost in proportion to the period; whether the falls go up too depends on
+#    how far the robot drifts from a plan it holds for 0.04 s. Read both columns of the table.
+# 2. Without the gait term the planner has no reason to lift its feet in a trot: the diagonal
+#    pairs agree less and the feet stay down longer (`duty_*` up), shuffling rather than trotting.
+# 3. Two cross-entropy iterations add another round of candidates per replan; compare the
+#    failure and the wall time per replan in the last table: if the push is survived with one
+#    iteration already, the second only costs compute.
+
+# %% tags=["solution"]
+from go1study import metrics
+
+replan = tuning.sweep_planner(chosen, {"replan_period_s": [0.01, 0.02, 0.04]}, seeds=SWEEP_SEEDS, duration_s=SWEEP_S)
+replan[[c for c in ["replan_period_s", "seed", "failed", "mean_vx_mps", "plan_ms_mean", "realtime_factor"]
+        if c in replan]].round(3)
+
+# %% tags=["solution"]
+no_gait = dataclasses.replace(chosen, cost=chosen.cost.with_weight("gait", 0.0))
+gaits = []
+for label, cfg in {"chosen": chosen, "gait weight 0": no_gait}.items():
+    traj = experiments.run_cached(experiments.mpc(cfg, label=label), experiments.walk_scenario(SWEEP_SEEDS[0], duration_s=SWEEP_S))
+    gaits.append({"planner": label, "failed": traj.failed,
+                  **metrics.gait_pattern(traj.frame, after_s=min(0.5, SWEEP_S / 2), cadence_hz=2.0)})
+pd.DataFrame(gaits).round(2)
+
+# %% tags=["solution"]
+twice = dataclasses.replace(REFINE_PAIR["refined"], refine_iterations=2)
+runs = {**refine_runs, "refined, 2 iterations": experiments.run_cached(experiments.mpc(twice, label="two iterations"),
+                                                                         refine_scenario)}
+pd.DataFrame([{"planner": name, "failed": t.failed, "failure_time_s": t.failure_time_s,
+               "plan_ms_mean": t.meta["controller"]["plan_ms_mean"], "realtime_factor": t.meta["realtime_factor"]}
+              for name, t in runs.items()]).round(3)

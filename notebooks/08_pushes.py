@@ -159,3 +159,38 @@ for direction in DIRECTIONS:
 # 3. Compare `+y` with `−y` in the summary. The robot is left-right symmetric: is the difference
 #    between the two directions smaller than the spread across seeds? If not, what in the gait could
 #    break the symmetry?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# On the first seed (a full answer runs them all).
+#
+# 1. Twice the impulse gives more than twice the deviation once the feet slip or a step is lost,
+#    and the side pushes (±y) fall first (`failed_after_push`): the stance is narrow across the trunk.
+# 2. With the band at 0.05 m/s the settling times grow most for the controller whose velocity
+#    oscillates more within a stride: a trot's CoM velocity swings with every step, and a band
+#    narrower than that swing is never entered for good (infinite settling time).
+# 3. With one seed there is no spread to compare; with all seeds, compare the ±y difference with
+#    the standard deviation across seeds in the summary. A larger difference points at the gait: a
+#    push lands at a different phase of the diagonal pair in stance, and the schedule starts with
+#    one pair, which breaks the left-right symmetry.
+
+# %% tags=["solution"]
+SOLUTION_SEEDS = CONFIG.seeds[:1]
+strong = dataclasses.replace(CONFIG.push, force_n=2 * CONFIG.push.force_n)
+doubled = experiments.sweep(CONTROLLERS, [strong.scenario(s, d) for d in DIRECTIONS for s in SOLUTION_SEEDS],
+                            summarize=lambda traj: experiments.push_summary(traj, band_mps=CONFIG.band_mps))
+compare = pd.concat([trials[trials["seed"].isin(SOLUTION_SEEDS)].assign(force_n=CONFIG.push.force_n),
+                     doubled.assign(force_n=strong.force_n)], ignore_index=True)
+compare.pivot_table(index=["controller", "direction"], columns="force_n",
+                    values=["position_deviation_m", "failed_after_push"]).round(3)
+
+# %% tags=["solution"]
+narrow = pd.DataFrame([{"controller": t.meta["label"], "direction": experiments.push_direction(experiments.trial_push(t).force_n),
+                        "seed": t.meta["seed"],
+                        **{f"settling_s@{band}": experiments.push_summary(t, band_mps=band)["settling_time_s"]
+                           for band in (CONFIG.band_mps, 0.05)}}
+                       for t in trajectories])
+display(narrow.groupby(["controller", "direction"]).mean(numeric_only=True).drop(columns="seed").round(3))
+sides = trials[trials["direction"].isin(["+y", "-y"])]
+sides.groupby(["controller", "direction"])[["position_deviation_m", "settling_time_s"]].agg(["mean", "std"]).round(3)

@@ -141,3 +141,33 @@ plt.show()
 #    distance: does walking slower make it cheaper, or do the servos' holding costs dominate?
 # 3. Which of the three variants changes the RL/MPC ratio the most? What does that say about how
 #    much braking (negative power) each gait does?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# On the first seed (a full answer runs them all).
+#
+# 1. Accelerating from standing costs energy over little distance, so leaving out the start-up
+#    should lower the CoT; the controller whose CoT drops more accelerates more expensively.
+# 2. CoT is energy per distance: the servos spend power holding the weight whatever the speed, so
+#    at 0.3 m/s that holding cost is spread over less distance. If the 0.3 m/s row is dearer per
+#    metre, holding dominates; if cheaper, the power of stepping does.
+# 3. Compare the ratio row by row: `cot_abs` counts braking (negative power) as a cost too, so
+#    the controller that brakes more in each stride looks worse by it than by `cot_paper`.
+
+# %% tags=["solution"]
+SOLUTION_SEEDS = CONFIG.seeds[:1]
+cot_cols = [c for c in trials.columns if c.startswith("cot_")]
+variants = {"as above": CONFIG, "start-up left out": dataclasses.replace(CONFIG, after_s=min(5.0, CONFIG.duration_s / 2)),
+            "0.3 m/s": dataclasses.replace(CONFIG, command_vx_mps=0.3)}
+cot_rows = []
+for label, cfg in variants.items():
+    scs = [experiments.walk_scenario(seed, duration_s=cfg.duration_s, command_vx_mps=cfg.command_vx_mps)
+           for seed in SOLUTION_SEEDS]
+    cot_rows.append(experiments.sweep(CONTROLLERS, scs, summarize=functools.partial(experiments.cot_summary,
+                                                                                     after_s=cfg.after_s)).assign(variant=label))
+cot_rows = pd.concat(cot_rows, ignore_index=True)
+table = cot_rows.pivot_table(index="variant", columns="controller", values=cot_cols)
+for col in cot_cols:
+    table[(col, "RL / MPC")] = table[(col, "RL")] / table[(col, "MPC")]
+table.sort_index(axis=1).round(3)

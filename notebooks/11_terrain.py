@@ -165,3 +165,33 @@ media.show_videos(videos, fps=VIDEO.fps)
 #    `failure_reason` in `trials`)?
 # 3. Change the terrain's seed, `SCENES["uneven"] = go1.scene("uneven", terrain_seed=1, ...)`. Is the
 #    distance on uneven ground a property of the controller, or of the particular heightfield?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# On the first seed (a full answer runs them all).
+#
+# 1. The policy was trained at the standard friction and cannot tell the floor changed; the
+#    planner plans in a model with the floor's own friction. Compare the `distance_m` of the
+#    friction 0.1 rows with the slippery rows above: the one that loses more distance relied more
+#    on grip.
+# 2. `failure_reason` names the geom that touched the ground: a calf or knee geom means a leg
+#    caught a bump, the trunk means the robot came down after a stumble.
+# 3. Another heightfield with the same amplitude moves the distance by about as much as the
+#    difference between the controllers on one field: a single heightfield is one sample of the
+#    ground, not a property of it; average over terrain seeds before ranking.
+
+# %% tags=["solution"]
+SOLUTION_SEEDS = WALK.seeds[:1]
+changed = {"friction 0.1": go1.scene("slippery", foot_friction=0.1),
+           "bumps 0.10 m": go1.scene("uneven", terrain_amplitude_m=0.10),
+           "terrain seed 1": go1.scene("uneven", terrain_seed=1, terrain_amplitude_m=CONFIG.terrain_amplitude_m)}
+changed_trials = pd.concat([
+    experiments.sweep(CONTROLLERS, [experiments.walk_scenario(seed, duration_s=WALK.duration_s,
+                                                              command_vx_mps=WALK.command_vx_mps, scene=scene)
+                                    for seed in SOLUTION_SEEDS],
+                      summarize=functools.partial(experiments.walk_summary, after_s=WALK.warmup_s)).assign(ground=label)
+    for label, scene in changed.items()], ignore_index=True)
+as_run = trials[trials["seed"].isin(SOLUTION_SEEDS)].assign(ground=lambda t: t["scene"] + " (as above)")
+pd.concat([as_run, changed_trials], ignore_index=True)[
+    ["controller", "ground", "failed", "failure_reason", "distance_m", "mean_vx_mps"]].round(3)

@@ -163,3 +163,24 @@ pd.DataFrame([{"difference": text, "claims": ", ".join(c.id for c in experiments
 #    closer to what the paper plotted (read its joint-usage paragraph)?
 # 3. In the sensitivity table, which verdicts change at 0.05 m/s? Why would a narrow band penalize
 #    the controller whose CoM velocity oscillates more within a stride?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. At α = 0.01 the claims whose Holm-corrected p lies between 0.01 and 0.05 turn
+#    `inconclusive`; those with large effects on many trials keep their verdict (the table lists
+#    only the verdicts that change).
+# 2. The paper plots joint motion (each joint's command over time), so 10c (the knee's share of
+#    the motion) and 10b (knee against hip amplitude within RL) are closer to its reading than 10a,
+#    the share of torque, which is high for any gait because the knees carry the weight.
+# 3. The verdicts with `changes` set depend on the band: a band narrower than the within-stride
+#    swing of the CoM velocity is never entered for good, which penalizes the controller whose
+#    velocity oscillates more within a stride.
+
+# %% tags=["solution"]
+strict = experiments.claims_table(tables, alpha=0.01, curve_resamples=CURVE_RESAMPLES)
+verdicts = claims[["claim", "metric", "p_holm", "verdict"]].merge(strict[["claim", "verdict"]], on="claim",
+                                                                  suffixes=("@0.05", "@0.01"))
+display(verdicts[verdicts["verdict@0.05"] != verdicts["verdict@0.01"]])
+display(claims.set_index("claim").loc[["10a", "10b", "10c"], ["metric", "ours_rl", "ours_mpc", "verdict"]])
+sensitivity[sensitivity["changes"]]

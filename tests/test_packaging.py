@@ -126,8 +126,9 @@ def test_notebook_has_a_parameters_cell_first_and_uses_fast_mode(path):
     assert "parameters" in code[0].metadata.get("tags", []), "the first code cell must be tagged parameters"
     assert "fastmode.pick(" in code[0].source or "fastmode.is_fast()" in code[0].source, \
         "the parameters cell picks its values with fastmode"
-    assert "Try it" in nb.cells[-1].source or any("Try it" in c.source for c in nb.cells[-3:]), \
-        "end with a 'Try it' section"
+    # The exercises' worked answers (cells tagged solution) follow the Try it section.
+    story = [c for c in nb.cells if "solution" not in c.metadata.get("tags", [])]
+    assert any("Try it" in c.source for c in story[-3:]), "end with a 'Try it' section"
 
 
 def test_fast_mode_switch(monkeypatch):

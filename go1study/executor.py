@@ -208,27 +208,19 @@ def _run_processes(fn, items, n_workers: int, threads: int):
             busy = [w for w in workers if w.index is not None]
             ready = set(wait([w.conn for w in busy] + [w.proc.sentinel for w in busy]))
             for w in busy:
-                if w.conn in ready or (w.proc.sentinel in ready and w.conn.poll()):
-                    try:
-                        index, ok, value = cloudpickle.loads(w.conn.recv_bytes())
-                    except (EOFError, OSError):
-                        index, ok, value = w.index, False, "the worker process died while sending its result"
-                        w.proc.join()
-                        w.index = None
-                        workers[workers.index(w)] = w = _Worker(ctx, threads)
-                    yield index, ok, value
-                    w.index = None
-                    if todo:
-                        w.give(*todo.popleft())
-                elif w.proc.sentinel in ready:
+                if w.conn not in ready and w.proc.sentinel not in ready:
+                    continue
+                try:
+                    reply = cloudpickle.loads(w.conn.recv_bytes())
+                except (EOFError, OSError):  # the worker died with its trial: replace it
                     w.proc.join()
-                    index, code = w.index, w.proc.exitcode
-                    w.index = None
-                    replacement = _Worker(ctx, threads)
-                    workers[workers.index(w)] = replacement
-                    yield index, False, f"the worker process died (exit code {code})"
-                    if todo:
-                        replacement.give(*todo.popleft())
+                    reply = (w.index, False, f"the worker process died (exit code {w.proc.exitcode})")
+                    slot = workers.index(w)
+                    w = workers[slot] = _Worker(ctx, threads)
+                w.index = None
+                yield reply
+                if todo:
+                    w.give(*todo.popleft())
     finally:
         for w in workers:
             w.stop()

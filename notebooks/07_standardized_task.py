@@ -182,3 +182,37 @@ media.show_videos(videos, fps=VIDEO.fps)
 #    real-time factor in the table?
 # 3. Set `CONFIG = dataclasses.replace(CONFIG, warmup_s=0.0)`. Which statistics change most, and why does
 #    the start-up inflate the lateral variance more for one controller than for the other?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# On the first seed (a full answer runs them all).
+#
+# 1. The policy was trained at 0.5 m/s: compare its `mean_vx_mps` with 0.8 to see whether it
+#    follows a command it never saw. The planner plans for any command, but a faster trot over
+#    the same horizon sways more; compare the two `vy_variance` rows and `failed`.
+# 2. Twice the candidates cost twice the rollouts per replan, so the real-time factor roughly
+#    halves; compare the MPC's `vy_variance` with the row above it and with the paper's RL value
+#    (0.0012 m²/s²) to see how much of the gap more sampling closes.
+# 3. With no start-up left out, the lateral variance grows most, and more for the MPC, whose first
+#    second (standing up into a trot from the home pose) sways more than the policy's.
+
+# %% tags=["solution"]
+SOLUTION_SEEDS = CONFIG.seeds[:1]
+summary_cols = ["controller", "variant", "failed", "mean_vx_mps", "vy_variance", "yaw_drift_deg", "realtime_factor"]
+
+
+def walks(config, controllers, variant):
+    scs = [experiments.walk_scenario(seed, duration_s=config.duration_s, command_vx_mps=config.command_vx_mps)
+           for seed in SOLUTION_SEEDS]
+    return experiments.sweep(controllers, scs, summarize=functools.partial(experiments.walk_summary, after_s=config.warmup_s)
+                             ).assign(variant=variant)
+
+
+faster = walks(dataclasses.replace(CONFIG, command_vx_mps=0.8), CONTROLLERS, "0.8 m/s")
+more = walks(CONFIG, [experiments.mpc(dataclasses.replace(MPC_PLANNER, n_samples=2 * MPC_PLANNER.n_samples))],
+             f"{2 * MPC_PLANNER.n_samples} candidates")
+no_warmup = pd.DataFrame([{"controller": t.meta["label"], "failed": t.failed, **experiments.walk_summary(t, after_s=0.0)}
+                          for t in trajectories if t.meta["seed"] in SOLUTION_SEEDS]).assign(variant="warmup_s = 0")
+base_rows = trials[trials["seed"].isin(SOLUTION_SEEDS)].assign(variant="as above")
+pd.concat([base_rows, faster, more, no_warmup], ignore_index=True)[summary_cols].round(4)

@@ -217,3 +217,46 @@ if videos:
 #    push lands?
 # 4. Loosen the survival rule, `CURVE = dataclasses.replace(CURVE, rule=survival.SurvivalRule(band_mps=0.3))`.
 #    Which 50 % forces move, and do skids turn into survivals?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# Along +x on the first seed (a full answer searches every direction and seed).
+#
+# 1. Half the duration at the same force is half the impulse: if only the impulse mattered the
+#    limit in newtons would double. Compare the 0.1 s rows with the rows above: a limit that rises
+#    by less than double says the peak force matters too (the legs resist a short hard push less
+#    well than a long gentle one).
+# 2. A longer watch can only lower a limit: it adds falls that happen well after the push. A
+#    limit that drops means the robot staggered on and lost its balance later, a failure to
+#    recover rather than to absorb the push.
+# 3. A 2 N bracket on one seed pins that seed's limit down; the spread across seeds in the table
+#    above is far wider than the search's tolerance, so it comes from the gait phase at which the
+#    push lands.
+# 4. A wider band counts a skid that settles within 0.3 m/s as survived: the same trials, judged
+#    again, so the 50 % forces can only move up, and most for the controller that skids more
+#    (`n_skidded` in the second table; the band is `survival.SurvivalRule`'s).
+
+# %% tags=["solution"]
+import pandas as pd
+
+SOLUTION_SEEDS = CONFIG.seeds[:1]
+variants = {"as above": CONFIG,
+            "0.1 s push": dataclasses.replace(CONFIG, push=dataclasses.replace(CONFIG.push, duration_push_s=0.1)),
+            "5 s after": dataclasses.replace(CONFIG, push=dataclasses.replace(CONFIG.push, after_push_s=5.0)),
+            "2 N bracket": dataclasses.replace(CONFIG, tol_n=fastmode.pick(2.0, CONFIG.tol_n))}
+found = []
+for label, cfg in variants.items():
+    res, _ = experiments.max_push_sweep(CONTROLLERS, ["+x"], SOLUTION_SEEDS, **cfg.search_kwargs())
+    found.append(res.assign(variant=label))
+found = pd.concat(found, ignore_index=True)
+found[[c for c in found.columns if c in ("variant", "controller", "direction", "seed") or c.endswith("_n")]]
+
+# %% tags=["solution"]
+loose = dataclasses.replace(CURVE, rule=dataclasses.replace(CURVE.rule, band_mps=0.3))
+loose_curve = experiments.max_push_curve({spec.label: spec for spec in CONTROLLERS}, loose)
+loose_curves = survival.survival_curves(loose_curve, n_resamples=CURVE_RESAMPLES)
+both = curves[["controller", "direction", "n_skidded", "f50_n"]].merge(
+    loose_curves[["controller", "direction", "n_skidded", "f50_n"]], on=["controller", "direction"],
+    suffixes=("", " (band 0.3 m/s)"))
+both.round(1)

@@ -214,3 +214,32 @@ plt.show()
 #    Does a controller that stayed down after 8 s ever get up?
 # 3. Compare `knee_torque_share` with `knee_motion_share`. Which one supports the paper's
 #    "knee-dominant" reading of the RL gait, and why can the two disagree?
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# On the first seed (a full answer runs them all).
+#
+# 1. A sideways push rolls the robot onto its side: getting up from there needs the legs on one
+#    side to lever the trunk over, which is harder than standing up from a backward sit-down with
+#    all four feet still near the ground. Compare `resumed_walking` for the two directions.
+# 2. A longer watch can only turn "stayed down" into "got up": compare `resumed_walking` of the
+#    longer rows with the rows as above. If nothing changes, a robot still down after 8 s stays down.
+# 3. `knee_torque_share` is above 1/3 for any gait (the knees carry the weight and are the
+#    strongest motors), so it hardly separates the controllers; `knee_motion_share` is closer to
+#    what the paper plots (the amplitude of each joint's command) and is the one to read as
+#    "knee-dominant". They disagree when a joint works hard without moving much.
+
+# %% tags=["solution"]
+SOLUTION_SEEDS = CONFIG.seeds[:1]
+long_fall = dataclasses.replace(CONFIG.fall, after_push_s=fastmode.pick(15.0, 2.0))
+answers = []
+for spec in CONTROLLERS:
+    for seed in SOLUTION_SEEDS:
+        for label, direction, fall in [("as above", CONFIG.fall_direction, CONFIG.fall), ("sideways +y", "+y", CONFIG.fall),
+                                       (f"{long_fall.after_push_s:g} s after", CONFIG.fall_direction, long_fall)]:
+            sc, traj = experiments.first_failing_push(spec, direction, CONFIG.fall_forces_n, seed=seed, **fall.timing())
+            answers.append({"variant": label, **experiments.trial_row(spec, sc, traj), **experiments.recovery_summary(traj)})
+answers = pd.DataFrame(answers)
+display(answers[["variant", "controller", "seed", "force_n", "fell", "time_to_stand_s", "resumed_walking"]].round(2))
+usage.groupby(["condition", "controller"])[["knee_torque_share", "knee_motion_share"]].mean().round(3)

@@ -8,7 +8,10 @@ evaluation seeds 100+ walk on fields no tuning run saw). Trials are cached one f
 each, keyed by the planner, the trial and the source they ran with, and written
 atomically: an interrupted sweep resumes and loses no finished trial.
 
-``python -m go1study.reliability`` writes ``data/results/mpc_reliability.csv``.
+``python -m go1study.reliability bars`` writes ``data/results/mpc_reliability.csv`` (the study
+planner on the evaluation seeds) and ``python -m go1study.reliability curve`` writes
+``data/ablations/mpc_compute.csv`` (the compute curve on tuning seeds); their summaries are in
+:mod:`go1study.reliability_report`.
 """
 
 from __future__ import annotations
@@ -18,7 +21,6 @@ import ast
 import dataclasses
 import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +33,7 @@ from go1study import planner as plannerlib
 from go1study import runner
 from go1study._validate import check_choice, check_int, check_positive
 from go1study.io import atomic_write_text, config_hash, config_to_dict
-from go1study.paths import DATA_DIR, cache_dir
+from go1study.paths import cache_dir
 
 CONDITIONS = ("flat_60s", "push_+x", "push_-x", "push_+y", "push_-y", "slippery_20s", "uneven_20s")
 PUSH_CONDITIONS = CONDITIONS[1:5]
@@ -356,192 +358,13 @@ def _json_default(x):
 
 
 # ----------------------------------------------------------------------------------------
-# Summaries
-# ----------------------------------------------------------------------------------------
-def falls_by_condition(table: pd.DataFrame) -> pd.DataFrame:
-    """Falls as k of n per planner and condition, with the causes counted."""
-    g = table.groupby(["planner", "condition"], sort=False)
-    out = g.agg(n=("failed", "size"), falls=("failed", "sum"), mean_vx_mps=("mean_vx_mps", "mean"),
-                realtime_factor=("realtime_factor", "median")).reset_index()
-    out["falls_k_of_n"] = [f"{int(k)} of {int(n)}" for k, n in zip(out["falls"], out["n"])]
-    causes = (table[table["failed"]].groupby(["planner", "condition"])["fall_cause"]
-              .agg(lambda s: ", ".join(f"{k} {v}" for k, v in s.value_counts().items())))
-    out["causes"] = [causes.get((p, c), "") for p, c in zip(out["planner"], out["condition"])]
-    return out
-
-
-def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None) -> pd.DataFrame:
-    """The reliability bars for one planner: what each measured, and whether it is met."""
-    cfg = default_config() if cfg is None else cfg
-    t = table[table["planner"] == planner]
-    walks = t[t["condition"] == "flat_60s"]
-    pushes = t[t["condition"].isin(PUSH_CONDITIONS)]
-    rows = []
-    if len(walks):
-        vx = walks.loc[~walks["failed"], "mean_vx_mps"]
-        ok_vx = bool(len(vx) and (abs(vx - cfg.command_vx_mps) <= 0.05).all())
-        rows.append({"bar": f"{len(walks)} flat walks of {cfg.walk_s:g} s: no fall, mean vx within 0.5 ± 0.05 m/s",
-                     "measured": f"{int(walks['failed'].sum())} of {len(walks)} fell; vx "
-                                 f"{vx.min():.3f}-{vx.max():.3f} m/s" if len(vx) else "all fell",
-                     "met": bool(not walks["failed"].any() and ok_vx)})
-    if len(pushes):
-        k, n = int(pushes["failed"].sum()), len(pushes)
-        met = int(pushes["met_push_bar"].fillna(False).astype(bool).sum())
-        rows.append({"bar": f"{n} pushes of {cfg.force_n:g} N: at most {n // 40 or 1} fall",
-                     "measured": f"{k} of {n} fell", "met": k <= max(1, n // 40)})
-        need = int(np.ceil(n * 38 / 40))
-        rows.append({"bar": f"vx back within {cfg.back_band_mps} m/s within {cfg.back_within_s:g} s in >= {need}",
-                     "measured": f"{met} of {n}", "met": met >= need})
-    for c in ("slippery_20s", "uneven_20s"):
-        w = t[t["condition"] == c]
-        if len(w):
-            rows.append({"bar": f"{c}: reported (goal: no fall)",
-                         "measured": f"{int(w['failed'].sum())} of {len(w)} fell", "met": np.nan})
-    return pd.DataFrame(rows)
-
-
-def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
-    """Falls and tracking against the planner's compute: one row per planner.
-
-    ``rollouts_per_s`` is candidates × rounds per replan ÷ replan period; ``walk_falls`` and
-    ``push_falls`` are fractions with their counts; tracking is the RMS vx error of the walks
-    that did not fall.
-    """
-    rows = []
-    for label, t in table.groupby("planner", sort=False):
-        walks = t[t["condition"] == "flat_60s"]
-        pushes = t[t["condition"].isin(PUSH_CONDITIONS)]
-        rows.append({
-            "planner": label, "rollouts_per_s": float(t["rollouts_per_s"].iloc[0]),
-            "planning_steps_per_s": float(t["planning_steps_per_s"].iloc[0]),
-            "iterations": int(t["iterations"].iloc[0]), "n_samples": int(t["n_samples"].iloc[0]),
-            "walks": len(walks), "walk_falls": int(walks["failed"].sum()),
-            "pushes": len(pushes), "push_falls": int(pushes["failed"].sum()),
-            "vx_rms_error_mps": float(walks.loc[~walks["failed"], "vx_rms_error_mps"].mean())
-            if (~walks["failed"]).any() else np.nan,
-            "realtime_factor": float(t["realtime_factor"].median()),
-        })
-    return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)
-
-
-def planning_model_errors(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
-                          cfg: ReliabilityConfig | None = None, *, every: int = 5) -> pd.DataFrame:
-    """Where planning models and the simulation disagree along one trial of ``planner_cfg``: the
-    actions really applied, replayed from the recorded states on each candidate planning model
-    (:func:`go1study.falls.replay_error`), summarized per model; plus how often the legs touched
-    each other in the simulation."""
-    cfg = default_config() if cfg is None else cfg
-    sc = dataclasses.replace(scenario(condition, seed, cfg), stop_on_failure=True)
-    controller = plannerlib.MPCController(planner_cfg, record=True)
-    try:
-        runner.run(controller, sc)
-        records = controller.recorder.arrays()
-    finally:
-        controller.close()
-    variants = {
-        "the study's planning model: feet-only collisions, pyramidal cone": dict(feet_only_collisions=True,
-                                                                                 friction_cone="pyramidal"),
-        "feet-only collisions, elliptic cone": dict(feet_only_collisions=True, friction_cone="elliptic"),
-        "every collision, pyramidal cone": dict(feet_only_collisions=False, friction_cone="pyramidal"),
-        "the simulation's model": dict(feet_only_collisions=False, friction_cone=sc.model.friction_cone),
-    }
-    rows = []
-    for name, fields in variants.items():
-        model = go1.make_model(sc.scene, dataclasses.replace(sc.model, timestep_s=planner_cfg.planning_timestep_s,
-                                                             **fields))
-        e = falls.replay_error(records, model, horizon_steps=planner_cfg.horizon_steps, every=every)
-        rows.append({"planning model": name, "replays": len(e),
-                     "median tilt error (deg)": float(np.degrees(e["replay_tilt_error_rad"].median())),
-                     "90th pct tilt error (deg)": float(np.degrees(e["replay_tilt_error_rad"].quantile(0.9))),
-                     "median position error (mm)": float(1e3 * e["replay_position_error_m"].median()),
-                     "90th pct position error (mm)": float(1e3 * e["replay_position_error_m"].quantile(0.9))})
-    out = pd.DataFrame(rows)
-    contact = falls.leg_contacts(records, go1.make_model(sc.scene, sc.model))
-    out.attrs["leg_contact_fraction"] = float(contact.mean())
-    out.attrs["horizon_s"] = planner_cfg.horizon_s
-    return out
-
-
-def rollout_rate(planner_cfg: plannerlib.PlannerConfig, *, duration_s: float = 1.0, seed: int = 0) -> dict:
-    """This machine's planning speed on a short flat walk: planning-model steps per wall second
-    (inside rollouts, across the planner's threads) and wall time per replan."""
-    controller = plannerlib.MPCController(planner_cfg)
-    try:
-        traj = runner.run(controller, runner.Scenario(duration_s=duration_s, seed=seed))
-        stats = controller.planner.stats
-    finally:
-        controller.close()
-    steps = stats["rollouts"] * planner_cfg.horizon_steps
-    return {"threads": planner_cfg.threads, "steps_per_s": steps / max(stats["rollout_wall_s"], 1e-12),
-            "ms_per_replan": 1e3 * stats["plan_wall_s"] / max(stats["replans"], 1),
-            "realtime_factor": traj.meta["realtime_factor"]}
-
-
-def mjpc_iterations_per_step(steps_per_s, *, n_samples: int = 10, horizon_steps: int = 35,
-                             physics_step_s: float = 0.01):
-    """Predictive-sampling iterations MuJoCo MPC completes per physics step at a planning speed of
-    ``steps_per_s`` model steps per second: each iteration rolls out ``n_samples`` × ``horizon_steps``."""
-    return np.asarray(steps_per_s, dtype=float) / (n_samples * horizon_steps) * physics_step_s
-
-
-# ----------------------------------------------------------------------------------------
-# The compute curve (tuning seeds) and its table
-# ----------------------------------------------------------------------------------------
-COMPUTE_TABLE = DATA_DIR / "ablations" / "mpc_compute.csv"
-CURVE_SEEDS = (1, 2, 3)
-
-
-def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
-    """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
-    and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
-    simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
-    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20)."""
-    paper, tuned = plannerlib.paper(), plannerlib.tuned()
-    planners = {
-        "paper": paper,
-        "paper_it3": dataclasses.replace(paper, iterations=3),
-        "paper_it10": dataclasses.replace(paper, iterations=10),
-        "tuned": tuned,
-        "tuned_it2": dataclasses.replace(tuned, iterations=2),
-        "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
-        "study": plannerlib.study(),
-        "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
-        "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
-    }
-    # Fast mode: the same planners, each with at most 8 candidates over at most 0.2 s.
-    shrink = fastmode.pick(lambda c: c, lambda c: dataclasses.replace(
-        c, n_samples=min(c.n_samples, 8), horizon_s=min(c.horizon_s, 0.2)))
-    return {name: shrink(c) for name, c in planners.items()}
-
-
-def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra: dict | None = None) -> Path:
-    """Write the compute-curve trials (tuning seeds) atomically, with a ``.meta.json`` record."""
-    from go1study.experiments.results import provenance
-    from go1study.io import atomic_write_csv
-
-    path = COMPUTE_TABLE if path is None else Path(path)
-    atomic_write_csv(path, table)
-    meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.reliability curve",
-            "seeds": "tuning seeds (0-99): this table chose the study's planner", **provenance(), **(extra or {})}
-    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
-    return path
-
-
-def read_compute_table(path: Path | None = None) -> pd.DataFrame:
-    """The compute-curve trials; a missing table says which command writes it."""
-    path = COMPUTE_TABLE if path is None else Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no compute-curve table at {path}; write it with "
-                                f"`python -m go1study.reliability curve` (about an hour on 2 cores)")
-    return pd.read_csv(path)
-
-
-# ----------------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------------
 def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
+    from go1study.reliability_report import bars, compute_curve, curve_planners, falls_by_condition, CURVE_SEEDS, \
+        write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
     p.add_argument("what", choices=("bars", "curve"),

@@ -51,6 +51,7 @@ import pandas as pd
 import seaborn as sns
 
 from go1study import experiments, falls, planner, reliability
+from go1study import reliability_report as report
 
 pd.set_option("display.max_colwidth", 80)
 sns.set_theme(style="whitegrid")
@@ -68,12 +69,12 @@ TRIALS = reliability.default_config()
 # 0.01 s physics step:
 
 # %%
-rate = reliability.rollout_rate(planner.paper(), duration_s=fastmode.pick(1.0, 0.2))
+rate = report.rollout_rate(planner.paper(), duration_s=fastmode.pick(1.0, 0.2))
 speeds = pd.DataFrame({
     "machine": ["this machine (measured, paper() settings)", "desktop, low end", "desktop, high end"],
     "model steps per s": [rate["steps_per_s"], 1e5, 1e6],
 })
-speeds["iterations per 0.01 s physics step"] = reliability.mjpc_iterations_per_step(speeds["model steps per s"])
+speeds["iterations per 0.01 s physics step"] = report.mjpc_iterations_per_step(speeds["model steps per s"])
 speeds.round(1)
 
 # %% [markdown]
@@ -106,9 +107,9 @@ falls.RULES
 
 # %%
 if RERUN:
-    curve_trials = reliability.sweep(reliability.curve_planners(), ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
+    curve_trials = reliability.sweep(report.curve_planners(), ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
 else:
-    curve_trials = reliability.read_compute_table()
+    curve_trials = report.read_compute_table()
 before = curve_trials[curve_trials["planner"] == "tuned"]
 before[["seed", "failed", "failure_time_s", "fall_cause", "fall_geom_body", "fall_hind_stance", "fall_front_stance",
         "fall_heading_change_deg", "fall_warning_lead_s", "fall_peak_replay_tilt_rad", "fall_leg_contact_before_fall",
@@ -123,7 +124,7 @@ before[["seed", "failed", "failure_time_s", "fall_cause", "fall_geom_body", "fal
 # states on candidate planning models:
 
 # %%
-errors = reliability.planning_model_errors(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS)
+errors = report.planning_model_errors(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS)
 print(f"legs touching each other in {100 * errors.attrs['leg_contact_fraction']:.1f} % of the replans; "
       f"errors after one {errors.attrs['horizon_s']} s horizon:")
 errors.round(2)
@@ -160,11 +161,11 @@ if fall.fall is not None:
 # rounds per replan ÷ replan period); the real-time factor is what each costs on this machine.
 
 # %%
-reliability.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
+report.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
                                               "realtime_factor"]]
 
 # %%
-curve = reliability.compute_curve(curve_trials)
+curve = report.compute_curve(curve_trials)
 curve["family"] = np.where(curve["planner"].str.startswith("paper"), "paper()-style", "tuned()-style")
 curve["fell"] = curve["walk_falls"] / curve["walks"]
 fig, axes = plt.subplots(1, 3, figsize=(14, 4))
@@ -200,11 +201,11 @@ if RERUN:
 else:
     study_trials = experiments.read_results("mpc_reliability")
 seeds.check_evaluation_seeds(study_trials, name="mpc_reliability")
-reliability.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
+report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
                                               "realtime_factor"]]
 
 # %%
-reliability.bars(study_trials, "study", TRIALS)
+report.bars(study_trials, "study", TRIALS)
 
 # %% [markdown]
 # ## Try it
@@ -217,3 +218,39 @@ reliability.bars(study_trials, "study", TRIALS)
 # 3. Halve the study planner's candidates and double its rounds (the same rollouts per second):
 #    predict which of the two spends its compute better, then run one 60 s walk of each with
 #    `reliability.sweep`.
+
+# %% [markdown] tags=["solution"]
+# ### Solutions
+#
+# 1. The study planner's foot-placement term keeps the feet within 8 cm of their place under the
+#    hips, so the hind feet cannot trail far behind; compare the stance fractions of the two
+#    planners over the same seconds of the same walk (and whether it falls at all).
+# 2. Ten rounds per replan still fall within seconds: the authors' cost has no gait or height
+#    term, and more search around a cost that does not describe walking only finds a better way to
+#    lunge. The compute curve's `paper_it10` rows are this experiment on three seeds.
+# 3. Same rollouts per second, spent differently: one round of 32 explores more directions, two
+#    rounds of 16 refine around the winner. Compare falls and tracking below.
+
+# %% tags=["solution"]
+import dataclasses
+
+mine = reliability.recorded_trial(planner.study(), "flat_60s", FALL_SEED, TRIALS, stop_on_failure=True)
+t_end = mine.trajectory.frame["t"].iloc[-1]
+window = (max(0.0, t_end - 5.0), t_end)
+pd.DataFrame({
+    "tuned": falls.gait_window(fall.trajectory.frame, *window),
+    "study": falls.gait_window(mine.trajectory.frame, *window),
+}).round(2).assign(window=f"{window[0]:.1f}-{window[1]:.1f} s")
+
+# %% tags=["solution"]
+ten = dataclasses.replace(planner.paper(), iterations=10)
+reliability.sweep({"paper, 10 rounds": ten}, ("flat_60s",), CURVE_SEEDS[:1], cfg=TRIALS)[
+    ["planner", "seed", "failed", "failure_time_s", "fall_cause", "realtime_factor"]]
+
+# %% tags=["solution"]
+base = planner.study()
+short = dataclasses.replace(TRIALS, walk_s=min(TRIALS.walk_s, 20.0))
+split = {"32 x 1 round": base, "16 x 2 rounds": dataclasses.replace(base, n_samples=16, iterations=2)}
+reliability.sweep(split, ("flat_60s",), CURVE_SEEDS[:1], cfg=short)[
+    ["planner", "seed", "failed", "failure_time_s", "mean_vx_mps", "vx_rms_error_mps", "rollouts_per_s",
+     "realtime_factor"]]

@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from go1study import planner, reliability
+from go1study import reliability_report as report
 
 FAST = reliability.ReliabilityConfig.fast()
 TINY = planner.PlannerConfig(n_samples=4, horizon_s=0.05, nthread=1)
@@ -113,15 +114,15 @@ def _table(walk_falls, push_falls, n_walks=10, n_pushes=40, met=40):
     (0, 0, 37, [True, True, False]),
 ])
 def test_bars_count_falls_and_recoveries(walk_falls, push_falls, met, expect):
-    b = reliability.bars(_table(walk_falls, push_falls, met=met), "p", reliability.ReliabilityConfig.paper())
+    b = report.bars(_table(walk_falls, push_falls, met=met), "p", reliability.ReliabilityConfig.paper())
     assert b["met"].tolist() == expect
 
 
 def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
     t = pd.concat([_table(3, 2).assign(planner="small", rollouts_per_s=3200.0),
                    _table(0, 0).assign(planner="big", rollouts_per_s=6400.0)])
-    curve = reliability.compute_curve(t)
+    curve = report.compute_curve(t)
     assert curve["planner"].tolist() == ["small", "big"]
     assert curve["walk_falls"].tolist() == [3, 0] and curve["push_falls"].tolist() == [2, 0]
-    f = reliability.falls_by_condition(t)
+    f = report.falls_by_condition(t)
     assert f.loc[(f.planner == "small") & (f.condition == "flat_60s"), "falls_k_of_n"].item() == "3 of 10"

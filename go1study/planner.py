@@ -279,11 +279,11 @@ def fast() -> PlannerConfig:
 
 def study() -> PlannerConfig:
     """The study's MPC, used by every comparison notebook: :func:`tuned` with ``foot_placement``
-    (weight 20, free within 8 cm of the home offset) in its cost, which keeps the feet under the
-    hips: the falls of :func:`tuned` came with trailing hind legs and legs striking each other.
-    Plain predictive sampling, one round per replan; chosen in ``notebooks/06_mpc_reliability.py``."""
-    cost = costlib.walking().with_weight("foot_placement", 20.0).with_params(foot_placement_tol_m=0.08)
-    return dataclasses.replace(tuned(), cost=cost)
+    (weight 20, free within 6 cm of the home offset: a trot's stride) in its cost, which keeps the
+    feet under the hips; the falls of :func:`tuned` came with trailing hind legs and legs striking
+    each other. Plain predictive sampling, one round per replan; chosen in
+    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv``."""
+    return dataclasses.replace(tuned(), cost=costlib.walking().with_weight("foot_placement", 20.0))
 
 
 PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study}

@@ -170,7 +170,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned": tuned,
         "tuned_it2": dataclasses.replace(tuned, iterations=2),
         "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
-        "study": plannerlib.study(),
+        "tuned_fp20_tol8": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
+                                               .with_params(foot_placement_tol_m=0.08)),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }

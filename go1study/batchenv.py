@@ -260,10 +260,7 @@ class BatchedVecEnv(VecEnv):
 
         # MuJoCo resets a simulation that diverges (a bad qpos, qvel or qacc), its time included.
         diverged = state[:, 0] < t0 + 0.5 * self.model.opt.timestep
-        terms = iter(self.reward_terms(a).values())
-        reward = next(terms).copy()
-        for value in terms:  # summed in the env's order
-            reward += value
+        reward = np.add.reduce(self._reward_matrix(a), axis=0)  # row after row: the env's order
         np.maximum(reward, 0.0, out=reward)
         pv = self._pos_vel
         contact = (pv[:, _FOUND] > 0) & (pv[:, _DIST] <= 0.0)
@@ -334,16 +331,25 @@ class BatchedVecEnv(VecEnv):
         """:meth:`Go1WalkEnv.reward_terms` of every env: name -> ``(n_envs,)``, in the env's order.
 
         Evaluated at the current state, with ``action`` the one that led to it (before
-        ``_last_action`` is updated). Few numpy calls: the squared terms come from one product and
-        one segmented sum, the three kernels from one ``exp``."""
+        ``_last_action`` is updated)."""
+        return dict(zip(_TERM_NAMES, self._reward_matrix(action)))
+
+    def _reward_matrix(self, action: np.ndarray) -> np.ndarray:
+        """The weighted terms as rows of a ``(13, n_envs)`` matrix, in few numpy calls: the squared
+        terms from one product and one segmented sum, the three kernels from one ``exp``; summing
+        its rows in order is the env's sum."""
         w, pv, st, cmd = self.config.reward, self._pos_vel, self._state, self._command
         add, mul = np.add.reduce, np.multiply
         n = len(pv)
+        terms = np.empty((len(_TERM_NAMES), n))
         # The kernels: exp(-e / width) for the two velocity widths and the yaw rate.
         dv = pv[:, _COM:_COM + 2] - cmd[:2]
         err = add(mul(dv, dv), axis=1)
         dw = pv[:, _GYRO + 2] - cmd[2]
-        kernels = np.exp(np.stack([-err, -err, -(dw * dw)], axis=1) / self._kernel_widths)
+        terms[0] = terms[1] = -err
+        terms[2] = -(dw * dw)
+        terms[:3] /= self._kernel_widths[:, None]
+        np.exp(terms[:3], out=terms[:3])
         # The squared terms: yaw, vz, (wx, wy), (x_z, y_z), height, torques, action change, pose.
         feet_z = pv[:, _FEET + 2:_FEET + 12:3]
         if self._uneven:
@@ -356,18 +362,17 @@ class BatchedVecEnv(VecEnv):
         sq[:, 7:19] = self._acc[:, 4:]
         np.subtract(action, self._last_action, out=sq[:, 19:31])
         np.subtract(st[:, self._jq], go1.HOME_JOINTS, out=sq[:, 31:43])
-        squares = np.add.reduceat(mul(sq, sq), _SQ_STARTS, axis=1)
+        terms[3:11] = np.add.reduceat(mul(sq, sq), _SQ_STARTS, axis=1).T
         # The trot schedule: one sine per foot gives the reference heights and the stance halves.
         lift = np.maximum(np.sin(2 * np.pi * (self._phase(slice(None))[:, None] + TROT_OFFSETS)), 0.0)
         gait_err = feet_z - go1.FOOT_RADIUS_M - w.swing_height_m * lift
-        gait = add(np.exp(-mul(gait_err, gait_err) / w.gait_sigma), axis=1) / 4
+        terms[11] = add(np.exp(-mul(gait_err, gait_err) / w.gait_sigma), axis=1) / 4
         if w.gait_push_grace_s > 0:
-            gait[st[:, 0] - self._push_start_t < w.gait_push_grace_s] = 1.0
+            terms[11][st[:, 0] - self._push_start_t < w.gait_push_grace_s] = 1.0
         load = np.minimum(self._acc[:, :4] / w.contact_force_n, 1.0)
-        schedule = add(np.where(lift <= 0, load, 1.0 - load), axis=1) / 4
-        terms = np.concatenate([kernels, squares, gait[:, None], schedule[:, None]], axis=1)
-        terms *= self._weights
-        return dict(zip(_TERM_NAMES, terms.T))
+        terms[12] = add(np.where(lift <= 0, load, 1.0 - load), axis=1) / 4
+        terms *= self._weights[:, None]
+        return terms
 
     # -- the rest of the VecEnv API -----------------------------------------
     def close(self) -> None:

@@ -112,6 +112,15 @@ def display_problem() -> str | None:
 
     if not glfw.init():
         return f"no display: GLFW cannot open a window on DISPLAY={os.environ.get('DISPLAY', '')!r}."
+    # The viewer opens its window on a thread of its own and would wait forever for one that
+    # cannot be made: try an invisible one first.
+    glfw.window_hint(glfw.VISIBLE, glfw.FALSE)
+    window = glfw.create_window(64, 64, "go1study.watch", None, None)
+    glfw.default_window_hints()
+    if not window:
+        return (f"no OpenGL window on DISPLAY={os.environ.get('DISPLAY', '')!r}: the display has no GLX "
+                "(under Xvfb, install Mesa's drivers: apt-get install libgl1-mesa-dri).")
+    glfw.destroy_window(window)
     return None
 
 

@@ -152,7 +152,10 @@ def test_viewer_opens_steps_and_shows_the_robot(xvfb):
                             cwd=paths.REPO_ROOT)
     lines: list[str] = []
     try:
-        assert _wait_for(proc, lines, "viewer open", 180), "".join(lines)
+        opened = _wait_for(proc, lines, "viewer open", 180)
+        if not opened and proc.poll() == 3 and "no OpenGL window" in "".join(lines):
+            pytest.skip("Xvfb runs without GLX here: `apt-get install libgl1-mesa-dri`")
+        assert opened, "".join(lines)
         first = None
         for _ in range(30):  # the first frames may still be the loading screen
             time.sleep(1.0)

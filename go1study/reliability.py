@@ -293,8 +293,19 @@ def trials_dir() -> Path:
     return cache_dir() / "reliability"
 
 
+def _run_job(job: tuple) -> dict:
+    """One trial of :func:`sweep` (module level, so that process back-ends can pickle it)."""
+    label, planner_cfg, condition, seed, cfg = job
+    if planner_cfg.nthread is None:
+        from go1study import executor
+
+        planner_cfg = dataclasses.replace(planner_cfg, nthread=executor.rollout_threads())
+    return trial_row(label, planner_cfg, condition, seed, cfg)
+
+
 def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, seeds=(100,), *,
-          cfg: ReliabilityConfig | None = None, progress: bool = True, root: Path | None = None) -> pd.DataFrame:
+          cfg: ReliabilityConfig | None = None, progress: bool = True, root: Path | None = None,
+          executor=None) -> pd.DataFrame:
     """Every (planner, condition, seed) trial, one row each, from the cache where already run.
 
     Args:
@@ -302,35 +313,43 @@ def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, 
         conditions: any of :data:`CONDITIONS`.
         seeds: trial seeds (the study's evaluation seeds are 100 and up).
         cfg: the trials' settings (default: :meth:`ReliabilityConfig.paper`, or ``fast`` in fast mode).
-        progress: a tqdm bar counting trials.
+        progress: a tqdm bar counting trials as they finish.
         root: cache folder (default ``.cache/<mode>/reliability``).
+        executor: where the missing trials run (:func:`go1study.executor.run`; default
+            ``GO1STUDY_EXECUTOR``, else in this process). Each is cached as it finishes.
     """
+    from go1study import executor as executorlib
+
     cfg = default_config() if cfg is None else cfg
     for c in conditions:
         check_choice("condition", c, CONDITIONS)
     root = trials_dir() if root is None else Path(root)
     root.mkdir(parents=True, exist_ok=True)
     jobs = [(label, p, c, s) for label, p in planners.items() for c in conditions for s in seeds]
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(jobs), unit="trial", desc="MPC reliability")
-    rows = []
-    for label, p, c, s in jobs:
-        path = root / f"{trial_key(p, c, s, cfg)}.json"
+    paths = [root / f"{trial_key(p, c, s, cfg)}.json" for _, p, c, s in jobs]
+    rows: list = [None] * len(jobs)
+    missing = []
+    for i, path in enumerate(paths):
         if path.exists():
-            row = json.loads(path.read_text())
-            row["planner"] = label
+            rows[i] = json.loads(path.read_text())
         else:
-            row = trial_row(label, p, c, s, cfg)
-            atomic_write_text(path, json.dumps(row, default=_json_default))
-        rows.append(row)
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"{label} {c} seed {s}: {'fell' if row['failed'] else 'ok'}")
-    if bar is not None:
-        bar.close()
+            missing.append(i)
+
+    def store(k: int, row: dict) -> None:
+        i = missing[k]
+        atomic_write_text(paths[i], json.dumps(row, default=_json_default))
+        rows[i] = row
+
+    results = executorlib.run(_run_job, [(*jobs[i], cfg) for i in missing], executor=executor, on_result=store,
+                              progress=progress and bool(missing), desc="MPC reliability trials")
+    lost = executorlib.failures(results)
+    if lost:
+        what = "; ".join(f"{jobs[missing[f.index]][0]} {jobs[missing[f.index]][2]} seed "
+                         f"{jobs[missing[f.index]][3]}: {f.error.strip().splitlines()[-1]}" for f in lost)
+        raise RuntimeError(f"{len(lost)} of {len(missing)} trials did not finish ({what}); the others are "
+                           f"cached in {root}: run again to retry only these")
+    for (label, *_), row in zip(jobs, rows):
+        row["planner"] = label
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     table["fall_cause"] = classify_falls(table)
     return table

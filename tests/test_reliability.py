@@ -126,3 +126,13 @@ def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
     assert curve["walk_falls"].tolist() == [3, 0] and curve["push_falls"].tolist() == [2, 0]
     f = report.falls_by_condition(t)
     assert f.loc[(f.planner == "small") & (f.condition == "flat_60s"), "falls_k_of_n"].item() == "3 of 10"
+
+
+def test_a_process_pool_gives_the_rows_of_the_inline_run(tmp_path):
+    # Everything but the wall-clock real-time factor is the same, whichever back-end ran it.
+    args = dict(conditions=("flat_60s", "push_+y"), seeds=(100, 101), cfg=FAST, progress=False)
+    inline = reliability.sweep({"tiny": TINY}, root=tmp_path / "a", executor="inline", **args)
+    pooled = reliability.sweep({"tiny": TINY}, root=tmp_path / "b", executor="processes:2", **args)
+    assert len(list((tmp_path / "b").glob("*.json"))) == 4
+    drop = ["realtime_factor"]
+    pd.testing.assert_frame_equal(inline.drop(columns=drop), pooled.drop(columns=drop))

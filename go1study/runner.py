@@ -1,8 +1,9 @@
 """The one closed loop that every controller and every experiment goes through.
 
-``run(controller, scenario) -> Trajectory``. The runner builds the scene,
-resets the robot to its home pose, asks the controller for joint targets every
-``controller.control_dt_s``, applies the scenario's pushes to the trunk through
+``run(controller, scenario) -> Trajectory`` steps a :class:`ClosedLoop` to its end; the live
+viewer (:mod:`go1study.watch`) steps the same object, so what it shows is what ``run`` records.
+The runner builds the scene, resets the robot to its home pose, asks the controller for joint
+targets every ``controller.control_dt_s``, applies the scenario's pushes to the trunk through
 ``xfrc_applied`` (world frame, at the trunk's centre of mass), logs a tidy row
 every ``scenario.log_dt_s`` and watches for the paper's failure: any robot geom
 other than the four feet touching the ground. Physics advances with

@@ -1,0 +1,5 @@
+"""``python -m go1study.tuning``: see :mod:`go1study.tuning.cli`."""
+
+from go1study.tuning.cli import main
+
+main()

@@ -15,9 +15,7 @@ MAX_LINES = 30
 #: Words about how the work was organized, not about the study.
 OFF_TOPIC = re.compile(r"\b(sessions?|issues?)\b", re.IGNORECASE)
 #: Modules known to break a rule, each with what is left to do; a fixed module must leave this list.
-PENDING = {
-    "go1study/experiments/summaries.py": "push_summary's docstring and a comment beside it use the word 'issues'",
-}
+PENDING: dict[str, str] = {}
 
 
 def _docstrings(source: str):

@@ -87,7 +87,7 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
         ``failed_after_push`` (the paper's failure at or after the push start), ``recovered``
         (settled along the push axis and did not fail) and ``meets_push_bar`` (no failure
         in the trial, and vx back within the band of the command within the window: the
-        push bar of the controller issues).
+        study's push bar for a controller).
     """
     cfg = dict(PUSH_RESPONSE)
     for k, v in {"band": band_mps, "window_s": window_s, "smooth_s": smooth_s, "baseline_s": baseline_s}.items():
@@ -107,7 +107,7 @@ def push_summary(traj: Trajectory, *, band_mps: float | None = None, window_s: f
     along = metrics.push_response(t, f[f"v{axis}"], **kw)
     fwd = along if axis == "x" else metrics.push_response(t, f["vx"], **kw)
     failed_after = bool(traj.failed and traj.failure_time_s is not None and traj.failure_time_s >= push.start_s)
-    # The issues' bar: forward velocity back within the band of the *command* inside the window.
+    # The study's push bar: forward velocity back within the band of the *command* inside the window.
     command = float(traj.meta["scenario"]["command_vx_mps"])
     to_command = metrics.push_response(t, f["vx"], reference=command, **kw)
     bands = {}

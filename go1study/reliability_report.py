@@ -172,13 +172,19 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
         "tuned_fp20_tol8": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
                                                .with_params(foot_placement_tol_m=0.08)),
+        "tuned_fp20_v2": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
+                                             .with_weight("velocity", 2.0)),
+        "tuned_fp20_v3": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
+                                             .with_weight("velocity", 3.0)),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }
-    # Fast mode: the same planners, each with at most 8 candidates over at most 0.2 s.
-    shrink = fastmode.pick(lambda c: c, lambda c: dataclasses.replace(
-        c, n_samples=min(c.n_samples, 8), horizon_s=min(c.horizon_s, 0.2)))
-    return {name: shrink(c) for name, c in planners.items()}
+    if not fastmode.is_fast():
+        return planners
+    # Fast mode: three of them, each with at most 8 candidates over at most 0.2 s.
+    return {name: dataclasses.replace(planners[name], n_samples=min(planners[name].n_samples, 8),
+                                      horizon_s=min(planners[name].horizon_s, 0.2))
+            for name in ("paper", "tuned", "tuned_fp20")}
 
 
 def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra: dict | None = None) -> Path:

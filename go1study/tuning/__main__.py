@@ -2,4 +2,5 @@
 
 from go1study.tuning.cli import main
 
-main()
+if __name__ == "__main__":
+    main()

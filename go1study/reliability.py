@@ -223,9 +223,13 @@ COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time
 #: The source a trial runs, as module -> top-level names left out ("-") or the only ones kept ("+").
 #: Preset builders are left out: they only make configs, and the config is part of the key.
 _TRIAL_SOURCES = {
-    "planner.py": ("-", {"paper", "tuned", "refined", "fast", "study", "with_refinement", "PRESETS"}),
+    "planner/splines.py": ("-", set()),
+    "planner/config.py": ("-", {"paper", "tuned", "refined", "fast", "study", "with_refinement", "PRESETS"}),
+    "planner/sampler.py": ("-", set()),
+    "planner/controller.py": ("-", set()),
     "costs.py": ("-", {"paper_task", "walking", "COSTS"}),
     "model.py": ("-", set()),
+    "terrain.py": ("-", set()),
     "runner.py": ("-", set()),
     "gait.py": ("-", set()),
     "metrics.py": ("-", set()),

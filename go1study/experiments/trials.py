@@ -38,8 +38,9 @@ from go1study.runner import Scenario, Trajectory, run
 #: a change to any of them makes the cached trials of that kind stale (they are rerun, never silently
 #: reused). A test traces every function a trial of each kind calls and checks that its file is listed.
 TRIAL_CODE = {
-    "common": ("runner.py", "model.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
-    "mpc": ("planner.py", "costs.py", "gait.py"),
+    "common": ("runner.py", "model.py", "terrain.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
+    "mpc": ("planner/__init__.py", "planner/splines.py", "planner/config.py", "planner/sampler.py",
+            "planner/controller.py", "costs.py", "gait.py"),
     "ppo": ("rl.py", "env.py", "gait.py"),
     "stand": (),
 }

@@ -188,6 +188,32 @@ fig.tight_layout()
 plt.show()
 
 # %% [markdown]
+# How often the legs touched each other, and how far the planning model drifted from the
+# simulation, for each planner of the curve:
+
+# %%
+curve_trials.groupby("planner", sort=False).agg(
+    walks=("seed", "size"), fell=("failed", "sum"), leg_contact_share=("leg_contact_fraction", "mean"),
+    replay_tilt_p90_rad=("replay_tilt_error_p90_rad", "mean"), mean_vx_mps=("mean_vx_mps", "mean"),
+).round(3)
+
+# %% [markdown]
+# What the sweep says, read from the tables above:
+#
+# * **Compute alone does not make the walker reliable.** More rounds per replan move the falls of
+#   `tuned()` (and `paper()` still falls within seconds at ten rounds, the middle of MuJoCo MPC's
+#   range): the search is not what is missing.
+# * **A perfect planning model does not either.** `tuned_exact` plans in the simulation's own
+#   model (every collision, the elliptic cone; its replay error is zero) and still falls: the
+#   model's mismatch is real but not the cause of the falls.
+# * **The legs striking each other is.** Every planner that walks with the walking cost lets its
+#   legs touch in a share of its replans (more when it plans with every collision, because then
+#   the contact costs it nothing). The `foot_placement` term, which keeps each foot near its place
+#   under the hip, cuts those contacts several-fold; it is what the study's planner adds. Its price
+#   is speed: with the stride limited to the tolerance the walker is slower than the command, and
+#   asking for speed with a heavier velocity weight brings the falls back (`tuned_fp20_v2`, `_v3`).
+
+# %% [markdown]
 # ## The study's MPC on the evaluation seeds
 #
 # `planner.study()` is the preset the study's comparison notebooks use. Its bars are measured on

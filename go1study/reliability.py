@@ -309,7 +309,7 @@ def _run_job(job: tuple) -> dict:
 
 def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, seeds=(100,), *,
           cfg: ReliabilityConfig | None = None, progress: bool = True, root: Path | None = None,
-          executor=None) -> pd.DataFrame:
+          executor=None, cached_only: bool = False) -> pd.DataFrame:
     """Every (planner, condition, seed) trial, one row each, from the cache where already run.
 
     Args:
@@ -321,6 +321,8 @@ def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, 
         root: cache folder (default ``.cache/<mode>/reliability``).
         executor: where the missing trials run (:func:`go1study.executor.run`; default
             ``GO1STUDY_EXECUTOR``, else in this process). Each is cached as it finishes.
+        cached_only: run nothing; the table holds the trials already cached (a sweep still running
+            elsewhere, or one cut short).
     """
     from go1study import executor as executorlib
 
@@ -344,6 +346,8 @@ def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, 
         atomic_write_text(paths[i], json.dumps(row, default=_json_default))
         rows[i] = row
 
+    if cached_only:
+        missing = []
     results = executorlib.run(_run_job, [(*jobs[i], cfg) for i in missing], executor=executor, on_result=store,
                               progress=progress and bool(missing), desc="MPC reliability trials")
     lost = executorlib.failures(results)
@@ -352,9 +356,10 @@ def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, 
                          f"{jobs[missing[f.index]][3]}: {f.error.strip().splitlines()[-1]}" for f in lost)
         raise RuntimeError(f"{len(lost)} of {len(missing)} trials did not finish ({what}); the others are "
                            f"cached in {root}: run again to retry only these")
-    for (label, *_), row in zip(jobs, rows):
+    kept = [(label, row) for (label, *_), row in zip(jobs, rows) if row is not None]
+    for label, row in kept:
         row["planner"] = label
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    table = pd.DataFrame([row for _, row in kept], columns=list(COLUMNS))
     table["fall_cause"] = classify_falls(table)
     return table
 
@@ -398,12 +403,13 @@ def main(argv=None) -> None:
     p.add_argument("--conditions", default=None, help="comma-separated conditions (default: bars all, curve flat_60s)")
     p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's)")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
+    p.add_argument("--cached-only", action="store_true", help="run nothing: write the table of the trials cached")
     args = p.parse_args(argv)
     cfg = default_config()
     if args.what == "curve":
         conditions = (args.conditions or "flat_60s").split(",")
         planners = {n: dataclasses.replace(c, nthread=args.threads) for n, c in curve_planners().items()}
-        table = sweep(planners, conditions, CURVE_SEEDS, cfg=cfg)
+        table = sweep(planners, conditions, CURVE_SEEDS, cfg=cfg, cached_only=args.cached_only)
         path = write_compute_table(table, extra={"trials": config_to_dict(cfg),
                                                  "planners": {n: config_to_dict(c) for n, c in planners.items()}})
         print(compute_curve(table).to_string(index=False))
@@ -413,7 +419,8 @@ def main(argv=None) -> None:
             check_choice("--planners", n, plannerlib.PRESETS)
         conditions = (args.conditions or ",".join(CONDITIONS)).split(",")
         planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
-        table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg)
+        table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg,
+                      cached_only=args.cached_only)
         path = experiments.write_results("mpc_reliability", seedlib.check_evaluation_seeds(table), config=cfg,
                                          extra={"planners": {n: config_to_dict(c) for n, c in planners.items()}})
         for n in names:

@@ -136,3 +136,15 @@ def test_a_process_pool_gives_the_rows_of_the_inline_run(tmp_path):
     assert len(list((tmp_path / "b").glob("*.json"))) == 4
     drop = ["realtime_factor"]
     pd.testing.assert_frame_equal(inline.drop(columns=drop), pooled.drop(columns=drop))
+
+
+def test_cached_only_runs_nothing_and_keeps_what_is_cached(tmp_path, monkeypatch):
+    reliability.sweep({"tiny": TINY}, ("flat_60s",), (100,), cfg=FAST, progress=False, root=tmp_path)
+
+    def boom(*a, **k):
+        raise AssertionError("cached_only ran a trial")
+
+    monkeypatch.setattr(reliability, "trial_row", boom)
+    t = reliability.sweep({"tiny": TINY}, ("flat_60s",), (100, 101), cfg=FAST, progress=False, root=tmp_path,
+                          cached_only=True)
+    assert t["seed"].tolist() == [100]

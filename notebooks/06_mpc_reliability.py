@@ -166,6 +166,11 @@ report.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n",
 
 # %%
 curve = report.compute_curve(curve_trials)
+# The trials' own real-time factors were measured while many trials shared the cores: measure each
+# planner's speed here instead, alone, on a short walk with every core.
+planners = {**report.curve_planners()}
+curve["realtime_factor"] = [report.rollout_rate(planners[p], duration_s=fastmode.pick(1.0, 0.2))["realtime_factor"]
+                            if p in planners else np.nan for p in curve["planner"]]
 curve["family"] = np.where(curve["planner"].str.startswith("paper"), "paper()-style", "tuned()-style")
 curve["fell"] = curve["walk_falls"] / curve["walks"]
 fig, axes = plt.subplots(1, 3, figsize=(14, 4))
@@ -175,7 +180,7 @@ sns.scatterplot(data=curve, x="rollouts_per_s", y="vx_rms_error_mps", hue="famil
 sns.scatterplot(data=curve, x="rollouts_per_s", y="realtime_factor", hue="family", style="family", s=80,
                 ax=axes[2], legend=False)
 for ax, label in zip(axes, ["share of 60 s walks that fell", "RMS vx error of the walks that held (m/s)",
-                            "real-time factor on this machine"]):
+                            "real-time factor on this machine (alone)"]):
     ax.set_xscale("log")
     ax.set_xlabel("rollouts per simulated second")
     ax.set_ylabel(label)

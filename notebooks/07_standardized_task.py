@@ -32,7 +32,7 @@ from go1study import experiments, fastmode
 #: The walks: seeds (initial joint perturbation), length of each walk (simulated s), the start-up
 #: left out of the statistics (s; the robot accelerates from standing) and the command (m/s).
 CONFIG = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudyConfig.fast())
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Videos: frame rate, size in pixels and simulated seconds shown.
 VIDEO = fastmode.pick(experiments.VideoConfig.paper(), experiments.VideoConfig.fast())

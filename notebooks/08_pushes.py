@@ -35,7 +35,7 @@ from go1study import experiments, fastmode
 #: starts at a seed-dependent time in [earliest_s, earliest_s + spread_s], the same for both
 #: controllers; after_push_s of walking are watched after it ends), and the settling band (m/s).
 CONFIG = fastmode.pick(experiments.PushStudyConfig.paper(), experiments.PushStudyConfig.fast())
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Videos around the push: frame rate, size in pixels and simulated seconds shown.
 VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=2.2), experiments.VideoConfig.fast())

@@ -41,7 +41,7 @@ CONFIG = fastmode.pick(experiments.MaxPushConfig.paper(), experiments.MaxPushCon
 CURVE = experiments.PushCurveConfig.study()
 #: Bootstrap resamples of the curves' intervals (whole seeds are resampled).
 CURVE_RESAMPLES = fastmode.pick(1999, 199)
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Video of the smallest push that fails, per controller: frame rate, size in pixels, seconds shown.
 VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=1.8), experiments.VideoConfig.fast())

@@ -30,7 +30,7 @@ from go1study import experiments, fastmode
 #: The paper's walk: seeds, 50 s at 0.5 m/s along +x on flat ground, and the time from which energy
 #: and distance are counted (after_s; the paper uses the whole walk).
 CONFIG = fastmode.pick(experiments.CotConfig.paper(), experiments.CotConfig.fast())
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 
 # %%

@@ -36,7 +36,7 @@ from go1study import model as go1
 CONFIG = fastmode.pick(experiments.TerrainConfig.paper(), experiments.TerrainConfig.fast())
 #: The grounds, by name (CONFIG.scenes(): flat, slippery, uneven).
 SCENES = CONFIG.scenes()
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Images and videos: size in pixels, frame rate and simulated seconds shown.
 VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=5.0), experiments.VideoConfig.fast())

@@ -37,7 +37,7 @@ from go1study import experiments, fastmode
 #: notebook 07 (usage_walk) and the 150 N ±x pushes of notebook 08 (usage_push), the same trials, so
 #: they come from the cache when those notebooks ran.
 CONFIG = fastmode.pick(experiments.RecoveryConfig.paper(), experiments.RecoveryConfig.fast())
-#: The planner: go1study.planner.tuned(), or go1study.planner.fast() in fast mode.
+#: The planner: go1study.planner.study(), or go1study.planner.fast() in fast mode.
 MPC_PLANNER = experiments.study_planner()
 #: Videos of the falls: frame rate, size in pixels, simulated seconds from just before the push.
 VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=4.0), experiments.VideoConfig.fast())

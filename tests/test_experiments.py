@@ -202,9 +202,9 @@ def test_ppo_spec_builds_a_controller_in_that_mode():
     assert ex.make_controller(ex.ppo(deterministic=False)).deterministic is False
 
 
-def test_study_planner_is_tuned_in_full_mode_and_small_in_fast_mode(monkeypatch):
+def test_study_planner_is_the_study_preset_in_full_mode_and_small_in_fast_mode(monkeypatch):
     monkeypatch.delenv("GO1STUDY_FAST", raising=False)
-    assert ex.study_planner() == planner.tuned()
+    assert ex.study_planner() == planner.study()
     monkeypatch.setenv("GO1STUDY_FAST", "1")
     fast = ex.study_planner()
     assert fast == planner.fast() == planner.PRESETS["fast"]()

@@ -76,9 +76,9 @@ def stand(label: str = "stand") -> ControllerSpec:
 
 
 def study_planner() -> plannerlib.PlannerConfig:
-    """The planner the study notebooks use: :func:`go1study.planner.tuned`, or :func:`go1study.planner.fast`
+    """The planner the study notebooks use: :func:`go1study.planner.study`, or :func:`go1study.planner.fast`
     in fast mode."""
-    return fastmode.pick(plannerlib.tuned(), plannerlib.fast())
+    return fastmode.pick(plannerlib.study(), plannerlib.fast())
 
 
 def study_controllers() -> list[ControllerSpec]:

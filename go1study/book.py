@@ -268,8 +268,14 @@ def has_math(nb) -> bool:
 
 
 def is_solution(cell) -> bool:
-    """Whether a notebook cell is tagged :data:`SOLUTION_TAG` (False for a missing cell)."""
-    return cell is not None and hasattr(cell, "metadata") and SOLUTION_TAG in cell.metadata.get("tags", [])
+    """Whether a notebook cell is tagged :data:`SOLUTION_TAG` (False for a missing cell, such as the
+    template's ``loop.nextitem`` after a notebook's last cell)."""
+    from jinja2 import Undefined
+
+    if cell is None or isinstance(cell, Undefined):
+        return False
+    metadata = getattr(cell, "metadata", None)
+    return metadata is not None and SOLUTION_TAG in metadata.get("tags", [])
 
 
 def _exporter():

@@ -254,3 +254,14 @@ def test_every_page_loads_in_chromium_with_figures_drawn_and_videos_playing(site
             context.close()
     assert seen_videos >= 2
     shutil.rmtree(tmp_path / "chromium-profile", ignore_errors=True)
+
+
+def test_a_notebook_that_ends_with_a_solution_cell_folds_it():
+    # The template looks one cell ahead; after the last cell there is none (a jinja Undefined).
+    import jinja2
+
+    from go1study import book
+
+    assert book.is_solution(jinja2.Undefined()) is False
+    assert book.is_solution(None) is False
+    assert book.is_solution(nbformat.v4.new_code_cell("x", metadata={"tags": ["solution"]})) is True

@@ -22,11 +22,12 @@
 # here, and its reliability bars are checked on the evaluation seeds.
 #
 # **How long it takes.** By default the notebook reads the tables that `python -m
-# go1study.reliability` wrote (`data/ablations/mpc_compute.csv` on tuning seeds and
-# `data/results/mpc_reliability.csv` on evaluation seeds) and reruns one recorded fall and one
-# short walk: about 3 minutes on 2 cores in full mode. `RERUN = True` repeats both sweeps
-# (cached trial by trial, so an interrupted run resumes): about 1.5 hours on 2 cores. Fast mode
-# (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long, in about a minute.
+# go1study.reliability curve` and `... bars` wrote (`data/ablations/mpc_compute.csv` on tuning
+# seeds and `data/results/mpc_reliability.csv` on evaluation seeds), reruns one recorded fall
+# (twice: for the figures and for the model errors) and, in the worked answers, a few walks: about
+# 8 minutes on 2 cores in full mode (measured while another job shared the machine). `RERUN =
+# True` repeats both sweeps (cached trial by trial, so an interrupted run resumes): about 2 hours
+# on 2 cores. Fast mode (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long.
 
 # %% tags=["parameters"]
 from go1study import fastmode, seeds
@@ -266,7 +267,8 @@ report.bars(study_trials, "study", TRIALS)
 import dataclasses
 
 mine = reliability.recorded_trial(planner.study(), "flat_60s", FALL_SEED, TRIALS, stop_on_failure=True)
-t_end = mine.trajectory.frame["t"].iloc[-1]
+# The same seconds of both walks: the five before tuned()'s fall (or the shorter walk's end).
+t_end = min(fall.trajectory.frame["t"].iloc[-1], mine.trajectory.frame["t"].iloc[-1])
 window = (max(0.0, t_end - 5.0), t_end)
 pd.DataFrame({
     "tuned": falls.gait_window(fall.trajectory.frame, *window),

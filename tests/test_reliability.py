@@ -148,3 +148,11 @@ def test_cached_only_runs_nothing_and_keeps_what_is_cached(tmp_path, monkeypatch
     t = reliability.sweep({"tiny": TINY}, ("flat_60s",), (100, 101), cfg=FAST, progress=False, root=tmp_path,
                           cached_only=True)
     assert t["seed"].tolist() == [100]
+
+
+def test_a_missing_reliability_table_names_the_command_that_writes_it(tmp_path, monkeypatch):
+    from go1study.experiments import results
+
+    monkeypatch.setattr(results, "results_path", lambda name: tmp_path / f"{name}.csv")
+    with pytest.raises(FileNotFoundError, match=r"python -m go1study.reliability bars"):
+        results.read_results("mpc_reliability")

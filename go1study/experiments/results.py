@@ -36,6 +36,10 @@ RESULT_TABLES = {
     "joint_usage": "12_failure_recovery",
     "claims": "13_results",
 }
+#: Results tables written by a command rather than a notebook, and that command.
+RESULT_COMMANDS = {
+    "mpc_reliability": "python -m go1study.reliability bars",
+}
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
 
 
@@ -109,6 +113,9 @@ def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: S
 def read_results(name: str) -> pd.DataFrame:
     """Read results table ``name``; a missing one says which notebook makes it."""
     path = results_path(name)
+    if not path.is_file() and name in RESULT_COMMANDS:
+        mode = "GO1STUDY_FAST=1 " if fastmode.is_fast() else ""
+        raise FileNotFoundError(f"no results table {name!r} at {path}; write it with `{mode}{RESULT_COMMANDS[name]}`")
     if not path.is_file():
         nb = RESULT_TABLES.get(name, "the notebook that writes it")
         mode = "GO1STUDY_FAST=1 " if fastmode.is_fast() else ""

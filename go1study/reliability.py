@@ -85,9 +85,10 @@ def default_config() -> ReliabilityConfig:
 
 
 def push_start_s(seed: int, cfg: ReliabilityConfig) -> float:
-    """The seed's push start (s), on the 0.01 s grid, the same for every controller."""
-    rng = np.random.default_rng(10_000 + seed)
-    return float(np.round(cfg.push_earliest_s + cfg.push_spread_s * rng.random(), 2))
+    """The seed's push start (s): the study's push time (``experiments.push_time``) in this window."""
+    from go1study.experiments.scenarios import push_time
+
+    return push_time(seed, earliest_s=cfg.push_earliest_s, spread_s=cfg.push_spread_s)
 
 
 def scenario(condition: str, seed: int, cfg: ReliabilityConfig | None = None) -> runner.Scenario:
@@ -114,8 +115,11 @@ def scenario(condition: str, seed: int, cfg: ReliabilityConfig | None = None) ->
 # ----------------------------------------------------------------------------------------
 @dataclass
 class RecordedTrial:
-    """A trial with what the planner saw: the trajectory, the plan log and, if it fell, the fall."""
+    """A trial with what the planner saw: the trajectory, the planner's records and their analyses
+    (plan log, replay on the planning model, leg contacts) and, if it fell, the fall."""
 
+    scenario: runner.Scenario
+    records: dict
     trajectory: runner.Trajectory
     plan_log: pd.DataFrame | None
     replay: pd.DataFrame | None
@@ -145,7 +149,8 @@ def recorded_trial(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: 
     finally:
         controller.close()
     features = falls.fall_features(traj.frame, traj.meta, log, replay=replay, leg_contact=leg_contact)
-    return RecordedTrial(traj, log, replay, leg_contact, features, falls.classify(features) if features else None)
+    return RecordedTrial(sc, records, traj, log, replay, leg_contact, features,
+                         falls.classify(features) if features else None)
 
 
 def trial_row(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,

@@ -18,7 +18,7 @@ from go1study import model as go1
 from go1study import planner as plannerlib
 from go1study.io import atomic_write_text
 from go1study.paths import DATA_DIR
-from go1study.reliability import PUSH_CONDITIONS, ReliabilityConfig, default_config, scenario
+from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
 
 
 # ----------------------------------------------------------------------------------------
@@ -90,20 +90,13 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("rollouts_per_s").reset_index(drop=True)
 
 
-def planning_model_errors(planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
-                          cfg: ReliabilityConfig | None = None, *, every: int = 5) -> pd.DataFrame:
-    """Where planning models and the simulation disagree along one trial of ``planner_cfg``: the
-    actions really applied, replayed from the recorded states on each candidate planning model
-    (:func:`go1study.falls.replay_error`), summarized per model; plus how often the legs touched
-    each other in the simulation."""
-    cfg = default_config() if cfg is None else cfg
-    sc = dataclasses.replace(scenario(condition, seed, cfg), stop_on_failure=True)
-    controller = plannerlib.MPCController(planner_cfg, record=True)
-    try:
-        runner.run(controller, sc)
-        records = controller.recorder.arrays()
-    finally:
-        controller.close()
+def planning_model_errors(trial: RecordedTrial, planner_cfg: plannerlib.PlannerConfig, *,
+                          every: int = 5) -> pd.DataFrame:
+    """Where planning models and the simulation disagree along a :func:`~go1study.reliability.recorded_trial`
+    of ``planner_cfg``: the actions really applied, replayed from the recorded states on each
+    candidate planning model (:func:`go1study.falls.replay_error`), summarized per model; plus how
+    often the legs touched each other in the simulation."""
+    sc, records = trial.scenario, trial.records
     variants = {
         "the study's planning model: feet-only collisions, pyramidal cone": dict(feet_only_collisions=True,
                                                                                  friction_cone="pyramidal"),
@@ -122,8 +115,7 @@ def planning_model_errors(planner_cfg: plannerlib.PlannerConfig, condition: str,
                      "median position error (mm)": float(1e3 * e["replay_position_error_m"].median()),
                      "90th pct position error (mm)": float(1e3 * e["replay_position_error_m"].quantile(0.9))})
     out = pd.DataFrame(rows)
-    contact = falls.leg_contacts(records, go1.make_model(sc.scene, sc.model))
-    out.attrs["leg_contact_fraction"] = float(contact.mean())
+    out.attrs["leg_contact_fraction"] = float(trial.leg_contact["leg_contact"].mean())
     out.attrs["horizon_s"] = planner_cfg.horizon_s
     return out
 

@@ -24,8 +24,8 @@
 # **How long it takes.** By default the notebook reads the tables that `python -m
 # go1study.reliability curve` and `... bars` wrote (`data/ablations/mpc_compute.csv` on tuning
 # seeds and `data/results/mpc_reliability.csv` on evaluation seeds), reruns one recorded fall
-# (twice: for the figures and for the model errors) and, in the worked answers, a few walks: about
-# 8 minutes on 2 cores in full mode (measured while another job shared the machine). `RERUN =
+# and, in the worked answers, a few walks: about 8 minutes on 2 cores in full mode (measured
+# while another job shared the machine, and before the fall was run once instead of twice). `RERUN =
 # True` repeats both sweeps (cached trial by trial, so an interrupted run resumes): about 2 hours
 # on 2 cores. Fast mode (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long.
 
@@ -125,18 +125,18 @@ before[["seed", "failed", "failure_time_s", "fall_cause", "fall_geom_body", "fal
 # states on candidate planning models:
 
 # %%
-errors = report.planning_model_errors(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS)
+fall = reliability.recorded_trial(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS,
+                                  stop_on_failure=True)
+errors = report.planning_model_errors(fall, planner.PRESETS[FALL_PRESET]())
 print(f"legs touching each other in {100 * errors.attrs['leg_contact_fraction']:.1f} % of the replans; "
       f"errors after one {errors.attrs['horizon_s']} s horizon:")
 errors.round(2)
 
 # %% [markdown]
-# Here is one of those falls, rerun with the recorder on (the simulation is deterministic, so it
-# falls at the same instant as in the table above).
+# That run is one of the falls of the table above, rerun with the recorder on (the simulation is
+# deterministic, so it falls at the same instant):
 
 # %%
-fall = reliability.recorded_trial(planner.PRESETS[FALL_PRESET](), "flat_60s", FALL_SEED, TRIALS,
-                                  stop_on_failure=True)
 if fall.fall is None:
     print(f"{FALL_PRESET} seed {FALL_SEED}: no fall in {fall.trajectory.meta['sim_time_s']:.1f} s")
 else:
@@ -169,7 +169,7 @@ report.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n",
 curve = report.compute_curve(curve_trials)
 # The trials' own real-time factors were measured while many trials shared the cores: measure each
 # planner's speed here instead, alone, on a short walk with every core.
-planners = {**report.curve_planners()}
+planners = report.curve_planners()
 curve["realtime_factor"] = [report.rollout_rate(planners[p], duration_s=fastmode.pick(1.0, 0.2))["realtime_factor"]
                             if p in planners else np.nan for p in curve["planner"]]
 curve["family"] = np.where(curve["planner"].str.startswith("paper"), "paper()-style", "tuned()-style")

@@ -194,8 +194,18 @@ def _foot_placement(b: RolloutBatch) -> np.ndarray:
     norm = np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2) + 1e-9
     c, s = (x[..., 0] / norm)[..., None], (x[..., 1] / norm)[..., None]
     off = b.layout.hip_offsets_xy
-    r = np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0], -s * d[..., 0] + c * d[..., 1] - off[:, 1]],
-                       axis=-1)
+    p = b.params
+    ex = ey = 0.0
+    if p.foot_placement_gain_s > 0:
+        # Raibert's rule: step toward where the trunk is drifting, by the gain times the velocity
+        # error (heading frame, capped), so that a pushed robot may catch itself with a wide step.
+        v = b.sensor("com_vel")
+        lim = p.foot_placement_max_shift_m
+        ex = np.clip(p.foot_placement_gain_s * (c[..., 0] * v[..., 0] + s[..., 0] * v[..., 1] - p.goal_vx_mps),
+                     -lim, lim)[..., None]
+        ey = np.clip(p.foot_placement_gain_s * (-s[..., 0] * v[..., 0] + c[..., 0] * v[..., 1]), -lim, lim)[..., None]
+    r = np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0] - ex,
+                        -s * d[..., 0] + c * d[..., 1] - off[:, 1] - ey], axis=-1)
     # Free within the tolerance, which a trot's stride needs (about ±6 cm at 0.5 m/s).
     tol = b.params.foot_placement_tol_m
     return np.sign(r) * np.maximum(np.abs(r) - tol, 0.0) if tol > 0 else r
@@ -306,8 +316,18 @@ class CostParams:
     """Knee height above the ground below which ``knee_clearance`` costs (m)."""
     foot_placement_tol_m: float = 0.06
     """How far a foot may stand from its home offset under the hip before ``foot_placement`` costs (m)."""
+    foot_placement_gain_s: float = 0.0
+    """Shifts ``foot_placement``'s home offsets by this gain times the trunk's velocity error in the
+    heading frame (s; 0: the offsets under the hips): Raibert's foot-placement rule."""
+    foot_placement_max_shift_m: float = 0.15
+    """Largest shift of ``foot_placement``'s home offsets by ``foot_placement_gain_s`` (m)."""
     shin_clearance_m: float = 0.04
     """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
+
+    def __post_init__(self):
+        check_real("CostParams.foot_placement_tol_m", self.foot_placement_tol_m, min_value=0.0)
+        check_real("CostParams.foot_placement_gain_s", self.foot_placement_gain_s, min_value=0.0)
+        check_positive("CostParams.foot_placement_max_shift_m", self.foot_placement_max_shift_m)
 
 
 @dataclass(frozen=True)

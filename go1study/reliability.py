@@ -177,48 +177,62 @@ FALL_FEATURES = ("failure_reason", "geom_body", "heading_change_deg", "roll_rad"
                  "peak_replay_tilt_rad", "leg_contact_before_fall")
 
 
-def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
-              traj: runner.Trajectory, cfg: ReliabilityConfig, *, fall_cause: str | None = None) -> dict:
-    """The row of a finished trial."""
+def trial_outcome(traj: runner.Trajectory, condition: str, cfg: ReliabilityConfig) -> dict:
+    """What the bars ask of one trial, whichever controller ran it: the fall, tracking after the
+    start-up, heading and lateral drift over the trial, and for a push whether vx came back within
+    ``back_band_mps`` of the command within ``back_within_s`` after the push ends (and stayed)."""
+    check_choice("condition", condition, CONDITIONS)
     f = traj.frame
     after = f[f["t"] >= cfg.settle_after_s]
-    row = {
-        "planner": label, "condition": condition, "seed": seed,
-        "duration_s": float(traj.meta["sim_time_s"]),
-        "failed": traj.failed, "failure_time_s": traj.failure_time_s, "failure_reason": traj.failure_reason,
-        "fall_cause": fall_cause,
-        "mean_vx_mps": float(after["vx"].mean()) if len(after) else np.nan,
-        "vx_rms_error_mps": float(np.sqrt(np.mean((after["vx"] - cfg.command_vx_mps) ** 2))) if len(after) else np.nan,
-        "vy_variance": float(after["vy"].var()) if len(after) > 1 else np.nan,
+    yaw = np.unwrap(f["yaw"].to_numpy()) if len(f) else np.array([np.nan])
+    row = {"failed": traj.failed, "failure_time_s": traj.failure_time_s, "failure_reason": traj.failure_reason,
+           "mean_vx_mps": float(after["vx"].mean()) if len(after) else np.nan,
+           "vx_rms_error_mps": float(np.sqrt(np.mean((after["vx"] - cfg.command_vx_mps) ** 2)))
+           if len(after) else np.nan,
+           "vy_variance": float(after["vy"].var()) if len(after) > 1 else np.nan,
+           "heading_drift_deg": float(np.degrees(yaw[-1] - yaw[0])),
+           "lateral_drift_m": float(f["y"].iloc[-1] - f["y"].iloc[0]) if len(f) else np.nan,
+           "push_start_s": np.nan, "settling_time_s": np.nan, "met_push_bar": np.nan}
+    if condition in PUSH_CONDITIONS:
+        pushes = traj.meta["scenario"].get("pushes") or []
+        row.update(push_start_s=pushes[0]["start_s"] if pushes else np.nan, settling_time_s=np.inf,
+                   met_push_bar=False)
+        if pushes and len(f) and f["t"].iloc[-1] > pushes[0]["start_s"] + pushes[0]["duration_s"] + 0.05:
+            p = pushes[0]
+            end = p["start_s"] + p["duration_s"]
+            resp = metrics.push_response(f["t"].to_numpy(), f["vx"].to_numpy(), push_start_s=p["start_s"],
+                                         push_end_s=end, reference=cfg.command_vx_mps, band=cfg.back_band_mps,
+                                         window_s=min(cfg.after_push_s, f["t"].iloc[-1] - end))
+            back = bool(resp["settled"]) and resp["settling_time_s"] <= cfg.back_within_s
+            row.update(settling_time_s=resp["settling_time_s"], met_push_bar=bool(back and not traj.failed))
+    return row
+
+
+def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
+              traj: runner.Trajectory, cfg: ReliabilityConfig, *, fall_cause: str | None = None) -> dict:
+    """The row of a finished trial: :func:`trial_outcome` and the planner's compute."""
+    out = trial_outcome(traj, condition, cfg)
+    row = {"planner": label, "condition": condition, "seed": seed, "duration_s": float(traj.meta["sim_time_s"]),
+           "failed": out.pop("failed"), "failure_time_s": out.pop("failure_time_s"),
+           "failure_reason": out.pop("failure_reason"), "fall_cause": fall_cause}
+    row.update({k: out.pop(k) for k in ("mean_vx_mps", "vx_rms_error_mps", "vy_variance")})
+    row.update({
         "realtime_factor": float(traj.meta["realtime_factor"]),
         "n_samples": planner_cfg.n_samples, "iterations": planner_cfg.iterations,
         "horizon_s": planner_cfg.horizon_s, "replan_period_s": planner_cfg.replan_period_s,
         "rollouts_per_s": planner_cfg.rollouts_per_replan / planner_cfg.replan_period_s,
         "planning_steps_per_s": planner_cfg.planning_steps_per_s,
         "nthread": planner_cfg.threads,
-    }
-    pushes = traj.meta["scenario"].get("pushes") or []
-    if condition in PUSH_CONDITIONS and pushes and f["t"].iloc[-1] > pushes[0]["start_s"] + pushes[0]["duration_s"] + 0.05:
-        p = pushes[0]
-        end = p["start_s"] + p["duration_s"]
-        resp = metrics.push_response(f["t"].to_numpy(), f["vx"].to_numpy(), push_start_s=p["start_s"],
-                                     push_end_s=end, reference=cfg.command_vx_mps, band=cfg.back_band_mps,
-                                     window_s=min(cfg.after_push_s, f["t"].iloc[-1] - end))
-        back = bool(resp["settled"]) and resp["settling_time_s"] <= cfg.back_within_s
-        row.update(push_start_s=p["start_s"], settling_time_s=resp["settling_time_s"],
-                   met_push_bar=bool(back and not traj.failed))
-    elif condition in PUSH_CONDITIONS:
-        row.update(push_start_s=pushes[0]["start_s"] if pushes else np.nan, settling_time_s=np.inf,
-                   met_push_bar=False)
-    else:
-        row.update(push_start_s=np.nan, settling_time_s=np.nan, met_push_bar=np.nan)
+    })
+    row.update(out)
     return row
 
 
 COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time_s", "failure_reason",
            "fall_cause", "mean_vx_mps", "vx_rms_error_mps", "vy_variance", "realtime_factor", "n_samples",
            "iterations", "horizon_s", "replan_period_s", "rollouts_per_s", "planning_steps_per_s", "nthread",
-           "push_start_s", "settling_time_s", "met_push_bar", "replay_tilt_error_median_rad",
+           "push_start_s", "settling_time_s", "met_push_bar", "heading_drift_deg", "lateral_drift_m",
+           "replay_tilt_error_median_rad",
            "replay_tilt_error_p90_rad", "leg_contact_fraction") + tuple(f"fall_{k}" for k in FALL_FEATURES)
 
 
@@ -240,7 +254,7 @@ _TRIAL_SOURCES = {
     "metrics.py": ("-", set()),
     "falls.py": ("-", {"plot_fall", "classify", "RULES"}),
     "reliability.py": ("+", {"ReliabilityConfig", "push_start_s", "scenario", "RecordedTrial", "recorded_trial",
-                             "trial_row", "summarize", "PUSH_CONDITIONS", "CONDITIONS", "FALL_FEATURES"}),
+                             "trial_row", "trial_outcome", "summarize", "PUSH_CONDITIONS", "CONDITIONS", "FALL_FEATURES"}),
 }
 
 

@@ -149,11 +149,18 @@ COMPUTE_TABLE = DATA_DIR / "ablations" / "mpc_compute.csv"
 CURVE_SEEDS = (1, 2, 3)
 
 
+#: Raibert's foot-placement gain: the capture time √(h/g) of the trunk at about 0.28 m (s).
+RAIBERT_GAIN_S = 0.17
+
+
 def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
     and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
     simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
-    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20)."""
+    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20); after it,
+    ``_v2``/``_v3`` weigh the velocity term 2 or 3 times (tracking), ``_it2`` plans two rounds,
+    ``_h4`` over 0.4 s, ``_tol8`` frees the feet within 8 cm, ``_raibert`` shifts the feet's home by
+    Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     planners = {
         "paper": paper,
@@ -168,6 +175,14 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
                                              .with_weight("velocity", 2.0)),
         "tuned_fp20_v3": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
                                              .with_weight("velocity", 3.0)),
+        "tuned_fp20_v3_it2": dataclasses.replace(tuned, iterations=2, cost=tuned.cost.with_weight(
+            "foot_placement", 20.0).with_weight("velocity", 3.0)),
+        "tuned_fp20_v3_h4": dataclasses.replace(tuned, horizon_s=0.4, cost=tuned.cost.with_weight(
+            "foot_placement", 20.0).with_weight("velocity", 3.0)),
+        "tuned_fp20_raibert": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
+                                                  .with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
+        "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0,
+                                                cost=tuned.cost.with_weight("foot_placement", 20.0)),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }

@@ -20,13 +20,13 @@
 # what was tried before the shipped recipe was chosen.
 #
 # **How long it takes.** On a 2-core machine: the walks and pushes take a minute or two (PPO runs
-# at about 30× real time), the videos a minute, the Optuna study (6 trials of 200 000 steps) about
+# at about 30× real time), the bars' trials of every shipped policy about a minute per policy, the videos a minute, the Optuna study (6 trials of 200 000 steps) about
 # 12 minutes: **about 15 minutes**. Finished trials are cached, so a rerun takes about a minute.
 # Fast mode (`GO1STUDY_FAST=1`): one seed, short walks and a 2-trial study of 512 steps; well under
 # a minute.
 
 # %% tags=["parameters"]
-from go1study import experiments, fastmode, rl, seeds, tuning
+from go1study import experiments, fastmode, reliability, rl, seeds, tuning
 
 #: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_tuned).
 POLICY_DIR = rl.default_policy_dir()
@@ -35,6 +35,10 @@ WALKS = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudy
 #: The pushes: the paper's 150 N for 0.2 s, at a seed-dependent time, along each direction.
 PUSH = fastmode.pick(experiments.PushTrialConfig.paper(), experiments.PushTrialConfig.fast())
 DIRECTIONS = ("+x", "-x", "+y", "-y")
+#: Every shipped policy folder, evaluated on the bars' trials (go1study.reliability) on these seeds.
+POLICY_DIRS = experiments.policies.shipped_policies()
+POLICY_SEEDS = seeds.evaluation_seeds()
+POLICY_TRIALS = fastmode.pick(reliability.ReliabilityConfig.paper(), reliability.ReliabilityConfig.fast())
 #: Optuna: finished trials the study should hold, training steps per trial, the tuning seeds that
 #: score a trial (0-99, disjoint from the evaluation seeds above), the preset it samples around and
 #: its search space.
@@ -126,6 +130,25 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
     trials=("seed", "count"), failures=("failed_after_push", "sum"),
     meets_push_bar=("meets_push_bar", "sum"),
     mean_vx_back_to_command_s=("vx_back_to_command_s", lambda s: s[np.isfinite(s)].mean()))
+
+# %% [markdown]
+# ### Every trained policy against the bars
+#
+# A trained policy is one draw of its recipe: retrained with another seed, or on another CPU, the
+# same recipe gives another policy. So the study evaluates *every* policy folder it ships
+# (`data/policies/ppo_<recipe>` or `ppo_<recipe>_s<training seed>`) on the trials of the MPC's
+# reliability study (notebook 06): ten 60 s walks on flat ground and the 150 N pushes along the
+# four directions, on the evaluation seeds. The bars: no walk falls and each walk's mean vx is
+# within 0.5 ± 0.05 m/s; at most 1 of the 40 pushes falls and vx is back within 0.1 m/s of the
+# command within 2 s in at least 38; the heading drifts less than 3° over a walk on average. In
+# full mode the table is `data/results/rl_policies.csv` (also written by
+# `python -m go1study.experiments.policies`).
+
+# %%
+policy_table = experiments.policies.evaluate(POLICY_DIRS, seeds=POLICY_SEEDS, cfg=POLICY_TRIALS)
+print("wrote", experiments.write_results("rl_policies", policy_table, config=POLICY_TRIALS,
+                                         extra={"policies": [d.name for d in POLICY_DIRS]}))
+experiments.policies.bars(policy_table)
 
 # %% [markdown]
 # ### Joint usage

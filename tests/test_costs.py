@@ -110,6 +110,46 @@ def test_residual_values_by_hand(layout):
     np.testing.assert_allclose(residual("balance", b)[0, 0], expected)
 
 
+def _feet_at(layout, shift_xy=(0.0, 0.0), leg_shift=None, **sensors):
+    """A batch whose feet stand at their home offsets (trunk at the origin, heading +x), plus shifts."""
+    off = layout.hip_offsets_xy
+    feet = {}
+    for i, leg in enumerate(go1.LEGS):
+        xy = off[i] + np.asarray(shift_xy) + (np.asarray(leg_shift[1]) if leg_shift and leg_shift[0] == leg else 0.0)
+        feet[f"foot_pos_{leg}"] = (xy[0], xy[1], 0.05)
+    return make_batch(layout, **feet, **sensors)
+
+
+def test_foot_placement_by_hand(layout):
+    b = _feet_at(layout, leg_shift=("RL", (0.10, -0.02)))
+    r = residual("foot_placement", b)[0, 0]  # x of FL, FR, RL, RR, then y
+    # Free within 6 cm: RL's 10 cm forward costs 4 cm, its 2 cm sideways nothing.
+    np.testing.assert_allclose(r, [0, 0, 0.04, 0, 0, 0, 0, 0], atol=1e-9)
+    b = dataclasses.replace(b, params=costs.CostParams(foot_placement_tol_m=0.0))
+    np.testing.assert_allclose(residual("foot_placement", b)[0, 0], [0, 0, 0.10, 0, 0, 0, -0.02, 0], atol=1e-9)
+
+
+def test_foot_placement_raibert_shift_by_hand(layout):
+    # Moving at (0.7, -0.5) m/s against a goal of (0.5, 0): the home offsets move by 0.17 s times
+    # the error, (0.034, -0.085) m, capped at 0.06 m; feet left at home cost that shift.
+    params = costs.CostParams(foot_placement_tol_m=0.0, foot_placement_gain_s=0.17, foot_placement_max_shift_m=0.06)
+    b = dataclasses.replace(_feet_at(layout, com_vel=(0.7, -0.5, 0.0)), params=params)
+    np.testing.assert_allclose(residual("foot_placement", b)[0, 0], [-0.034] * 4 + [0.06] * 4, atol=1e-9)
+    # Feet stepped to the shifted home cost nothing; the shift turns with the heading.
+    b = dataclasses.replace(_feet_at(layout, shift_xy=(0.034, -0.06), com_vel=(0.7, -0.5, 0.0)), params=params)
+    np.testing.assert_allclose(residual("foot_placement", b), 0.0, atol=1e-9)
+    # Gain 0 (the default) is the plain residual whatever the velocity.
+    b0 = _feet_at(layout, leg_shift=("FR", (0.09, 0.0)), com_vel=(2.0, 1.0, 0.0))
+    np.testing.assert_allclose(residual("foot_placement", b0)[0, 0], [0, 0.03, 0, 0, 0, 0, 0, 0], atol=1e-9)
+
+
+@pytest.mark.parametrize("field, value", [("foot_placement_gain_s", -0.1), ("foot_placement_max_shift_m", 0.0),
+                                          ("foot_placement_tol_m", -0.01)])
+def test_bad_foot_placement_params_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"CostParams.{field}"):
+        costs.CostParams(**{field: value})
+
+
 def test_effort_and_control_by_hand(layout):
     b = make_batch(layout)
     b.ctrl[...] = go1.HOME_JOINTS + 0.1

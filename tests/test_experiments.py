@@ -202,6 +202,23 @@ def test_ppo_spec_builds_a_controller_in_that_mode():
     assert ex.make_controller(ex.ppo(deterministic=False)).deterministic is False
 
 
+def test_trial_rows_say_which_training_seed_a_policy_comes_from(tmp_path):
+    shipped = ex.ppo()
+    meta = json.loads((shipped.resolved_policy_dir / "meta.json").read_text())
+    assert shipped.policy_seed == meta["seed"]
+    other = tmp_path / "ppo_seed7"
+    other.mkdir()
+    (other / "meta.json").write_text(json.dumps({**meta, "seed": 7}))
+    assert ex.ppo(policy_dir=str(other)).policy_seed == 7
+    assert ex.ppo(policy_dir=str(tmp_path / "none")).policy_seed is None
+    assert ex.mpc(planner.fast()).policy_seed is None
+    sc = _short()
+    traj = runner.Trajectory(frame=pd.DataFrame(), meta={"failed": False, "failure_time_s": None,
+                                                         "failure_reason": None, "realtime_factor": 1.0})
+    rows = [ex.trials.trial_row(spec, sc, traj) for spec in (ex.ppo(policy_dir=str(other)), ex.mpc(planner.fast()))]
+    assert [r["policy_seed"] for r in rows] == [7, None]
+
+
 def test_study_planner_is_the_study_preset_in_full_mode_and_small_in_fast_mode(monkeypatch):
     monkeypatch.delenv("GO1STUDY_FAST", raising=False)
     assert ex.study_planner() == planner.study()

@@ -511,3 +511,31 @@ def test_recording_changes_nothing_and_keeps_one_record_per_replan():
     assert rec["time"].shape == (n,) and rec["predicted"].shape == (n, ctl.planner.H, 7)
     assert rec["qpos"].shape == (n, 19) and rec["ctrl"].shape == (n, 12)
     np.testing.assert_allclose(np.diff(rec["time"]), cfg.replan_period_s, atol=1e-9)
+
+
+def test_goal_ramp_raises_the_velocity_goal_over_its_time():
+    cfg = dataclasses.replace(TINY, n_samples=4, goal_ramp_s=0.1)
+    ctl = plannerlib.MPCController(cfg)
+    goals = []
+    real_plan = None
+
+    def spy(data):
+        goals.append((float(data.time), ctl.planner.cost.params.goal_vx_mps))
+        return real_plan(data)
+
+    sc = runner.Scenario(duration_s=0.2, seed=1, command_vx_mps=0.5)
+    loop = runner.ClosedLoop(ctl, sc)
+    real_plan = ctl.planner.plan
+    ctl.planner.plan = spy
+    while not loop.done:
+        loop.step()
+    ctl.close()
+    t, g = np.array(goals).T
+    np.testing.assert_allclose(g, 0.5 * np.minimum(1.0, t / 0.1), atol=1e-9)
+    assert g[0] == 0.0 and g[-1] == 0.5 and ((g > 0) & (g < 0.5)).sum() >= 5
+
+
+@pytest.mark.parametrize("ramp", [-0.5, 61.0])
+def test_bad_goal_ramp_names_the_field(ramp):
+    with pytest.raises(ValueError, match="PlannerConfig.goal_ramp_s"):
+        dataclasses.replace(TINY, goal_ramp_s=ramp)

@@ -35,10 +35,12 @@ RESULT_TABLES = {
     "failure_recovery": "12_failure_recovery",
     "joint_usage": "12_failure_recovery",
     "claims": "13_results",
+    "rl_policies": "03_ppo_evaluation",
 }
 #: Results tables written by a command rather than a notebook, and that command.
 RESULT_COMMANDS = {
     "mpc_reliability": "python -m go1study.reliability bars",
+    "rl_policies": "python -m go1study.experiments.policies",
 }
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
 

@@ -46,6 +46,18 @@ class ControllerSpec:
     def resolved_policy_dir(self) -> Path:
         return Path(self.policy_dir) if self.policy_dir else rl.default_policy_dir()
 
+    @property
+    def policy_seed(self) -> int | None:
+        """PPO: the training seed of the policy (its ``meta.json``), so tables say which draw of the
+        recipe a row comes from; None for the other kinds or a folder without a meta record."""
+        if self.kind != "ppo":
+            return None
+        meta = self.resolved_policy_dir / rl.POLICY_FILES["meta"]
+        if not meta.is_file():
+            return None
+        seed = json.loads(meta.read_text()).get("seed")
+        return None if seed is None else int(seed)
+
     def cache_key(self) -> dict:
         """What decides this controller's behaviour (the label does not)."""
         d = {"kind": self.kind}

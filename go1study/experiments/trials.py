@@ -246,7 +246,8 @@ def progress_bar(items, **kw):
 
 def trial_row(spec: ControllerSpec, scenario: Scenario, traj: Trajectory) -> dict:
     """The columns every per-trial table starts with: who, what, and how it went."""
-    return {"controller": spec.label, "seed": scenario.seed, "scene": scenario.scene.name,
+    return {"controller": spec.label, "policy_seed": spec.policy_seed, "seed": scenario.seed,
+            "scene": scenario.scene.name,
             "duration_s": scenario.duration_s, "failed": traj.failed, "failure_time_s": traj.failure_time_s,
             "failure_reason": traj.failure_reason, "realtime_factor": traj.meta["realtime_factor"],
             "trial_key": trial_key(spec, scenario)}

@@ -45,6 +45,9 @@ class PlannerConfig:
     """Rounds of predictive sampling per replan, each around the previous round's winner (which
     stays candidate 0): the compute MuJoCo MPC spends planning asynchronously between physics
     steps, emulated in simulated time."""
+    goal_ramp_s: float = 0.0
+    """The velocity goal rises linearly from 0 to the command over this much simulated time from
+    the trial's start (0: the command from the first replan), so the first strides start slowly."""
     refine_iterations: int = 0
     """Extra cross-entropy iterations per replan (0: plain predictive sampling)."""
     keep_elites: int = 0
@@ -107,6 +110,7 @@ class PlannerConfig:
         if self.nthread is not None:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.iterations", self.iterations, min_value=1, max_value=64)
+        check_real("PlannerConfig.goal_ramp_s", self.goal_ramp_s, min_value=0.0, max_value=60.0)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
         check_real("PlannerConfig.refine_cost_ratio", self.refine_cost_ratio, min_value=0.0)

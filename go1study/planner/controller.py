@@ -61,6 +61,7 @@ class MPCController:
         self._next_plan_t = 0.0
         self.record = bool(record)
         self.recorder: PlanRecorder | None = None
+        self._ramping, self._command_vx, self._t0 = False, 0.0, 0.0
 
     def reset(self, *, model, data, scenario) -> None:
         key = (scenario.scene, scenario.model)
@@ -74,12 +75,19 @@ class MPCController:
         self.planner.reset_stats()
         self.recorder = PlanRecorder() if self.record else None
         self.planner.recorder = self.recorder
-        self.planner.set_goal(scenario.command_vx_mps)
+        self._command_vx = float(scenario.command_vx_mps)
+        self._t0 = float(data.time)
+        self._ramping = self.config.goal_ramp_s > 0
+        self.planner.set_goal(0.0 if self._ramping else self._command_vx)
         self._next_plan_t = float(data.time)
 
     def act(self, *, model, data) -> np.ndarray:
         t = float(data.time)
         if t >= self._next_plan_t - 1e-9:
+            if self._ramping:
+                frac = min(1.0, (t - self._t0) / self.config.goal_ramp_s)
+                self.planner.set_goal(frac * self._command_vx)
+                self._ramping = frac < 1.0
             self.planner.plan(data)
             self._next_plan_t = t + self.config.replan_period_s
         return self.planner.action(t)

@@ -411,7 +411,7 @@ def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
     from go1study.reliability_report import bars, compute_curve, curve_planners, falls_by_condition, CURVE_SEEDS, \
-        write_compute_table
+        CURVE_CONDITIONS, write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
     p.add_argument("what", choices=("bars", "curve"),
@@ -419,14 +419,15 @@ def main(argv=None) -> None:
                         "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv")
     p.add_argument("--planners", default="study",
                    help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)})")
-    p.add_argument("--conditions", default=None, help="comma-separated conditions (default: bars all, curve flat_60s)")
+    p.add_argument("--conditions", default=None, help="comma-separated conditions (default: bars all, curve those of "
+                                                              "reliability_report.CURVE_CONDITIONS)")
     p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's)")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
     p.add_argument("--cached-only", action="store_true", help="run nothing: write the table of the trials cached")
     args = p.parse_args(argv)
     cfg = default_config()
     if args.what == "curve":
-        conditions = (args.conditions or "flat_60s").split(",")
+        conditions = args.conditions.split(",") if args.conditions else list(CURVE_CONDITIONS)
         planners = {n: dataclasses.replace(c, nthread=args.threads) for n, c in curve_planners().items()}
         table = sweep(planners, conditions, CURVE_SEEDS, cfg=cfg, cached_only=args.cached_only)
         path = write_compute_table(table, extra={"trials": config_to_dict(cfg),

@@ -147,6 +147,8 @@ def mjpc_iterations_per_step(steps_per_s, *, n_samples: int = 10, horizon_steps:
 # ----------------------------------------------------------------------------------------
 COMPUTE_TABLE = DATA_DIR / "ablations" / "mpc_compute.csv"
 CURVE_SEEDS = (1, 2, 3)
+#: The curve's trials: 60 s flat walks and the lateral 150 N pushes, where the study's MPC fell most.
+CURVE_CONDITIONS = ("flat_60s", "push_+y", "push_-y")
 
 
 #: Raibert's foot-placement gain: the capture time √(h/g) of the trunk at about 0.28 m (s).

@@ -27,6 +27,7 @@
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode, reliability, rl, seeds, tuning
+from go1study.experiments import policies
 
 #: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_tuned).
 POLICY_DIR = rl.default_policy_dir()
@@ -36,7 +37,7 @@ WALKS = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudy
 PUSH = fastmode.pick(experiments.PushTrialConfig.paper(), experiments.PushTrialConfig.fast())
 DIRECTIONS = ("+x", "-x", "+y", "-y")
 #: Every shipped policy folder, evaluated on the bars' trials (go1study.reliability) on these seeds.
-POLICY_DIRS = experiments.policies.shipped_policies()
+POLICY_DIRS = policies.shipped_policies()
 POLICY_SEEDS = seeds.evaluation_seeds()
 POLICY_TRIALS = fastmode.pick(reliability.ReliabilityConfig.paper(), reliability.ReliabilityConfig.fast())
 #: Optuna: finished trials the study should hold, training steps per trial, the tuning seeds that
@@ -145,10 +146,10 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # `python -m go1study.experiments.policies`).
 
 # %%
-policy_table = experiments.policies.evaluate(POLICY_DIRS, seeds=POLICY_SEEDS, cfg=POLICY_TRIALS)
+policy_table = policies.evaluate(POLICY_DIRS, seeds=POLICY_SEEDS, cfg=POLICY_TRIALS)
 print("wrote", experiments.write_results("rl_policies", policy_table, config=POLICY_TRIALS,
                                          extra={"policies": [d.name for d in POLICY_DIRS]}))
-experiments.policies.bars(policy_table)
+policies.bars(policy_table)
 
 # %% [markdown]
 # ### Joint usage

@@ -40,6 +40,8 @@ FALL_PRESET, FALL_SEED = "tuned", fastmode.pick(1, 0)
 #: Evaluation seeds of the bars, and tuning seeds of the compute curve.
 EVAL_SEEDS = seeds.evaluation_seeds()
 CURVE_SEEDS = fastmode.pick((1, 2, 3), (1,))
+#: The compute curve's trials: 60 s flat walks and the lateral pushes.
+CURVE_CONDITIONS = fastmode.pick(("flat_60s", "push_+y", "push_-y"), ("flat_60s", "push_+y"))
 #: Video frame rate and size in pixels (width, height).
 VIDEO_FPS = fastmode.pick(25, 5)
 VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
@@ -108,10 +110,10 @@ falls.RULES
 
 # %%
 if RERUN:
-    curve_trials = reliability.sweep(report.curve_planners(), ("flat_60s",), CURVE_SEEDS, cfg=TRIALS)
+    curve_trials = reliability.sweep(report.curve_planners(), CURVE_CONDITIONS, CURVE_SEEDS, cfg=TRIALS)
 else:
     curve_trials = report.read_compute_table()
-before = curve_trials[curve_trials["planner"] == "tuned"]
+before = curve_trials[(curve_trials["planner"] == "tuned") & (curve_trials["condition"] == "flat_60s")]
 before[["seed", "failed", "failure_time_s", "fall_cause", "fall_geom_body", "fall_hind_stance", "fall_front_stance",
         "fall_heading_change_deg", "fall_warning_lead_s", "fall_peak_replay_tilt_rad", "fall_leg_contact_before_fall",
         "leg_contact_fraction", "mean_vx_mps"]]
@@ -155,13 +157,15 @@ if fall.fall is not None:
 # %% [markdown]
 # ## Falls against compute
 #
-# The sweep behind the study's choice runs on tuning seeds: 60 s walks on flat ground for
-# `paper()`-style planners (the authors' 10 candidates and cost) and `tuned()`-style ones (32
-# candidates and the walking cost), each at several rounds per replan, and the cost changes that
-# the fall analysis pointed to. Compute is counted as rollouts per simulated second (candidates ×
+# The sweep behind the study's choice runs on tuning seeds: 60 s walks on flat ground and the
+# 150 N pushes along +y and −y (where the study's MPC falls most) for `paper()`-style planners
+# (the authors' 10 candidates and cost) and `tuned()`-style ones (32 candidates and the walking
+# cost), each at several rounds per replan, and the cost changes that the fall analysis pointed to
+# (the suffixes are listed in `report.curve_planners`' help, printed below). Compute is counted as rollouts per simulated second (candidates ×
 # rounds per replan ÷ replan period); the real-time factor is what each costs on this machine.
 
 # %%
+print(report.curve_planners.__doc__)
 report.falls_by_condition(curve_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
                                               "realtime_factor"]]
 
@@ -174,21 +178,20 @@ curve["realtime_factor"] = [report.rollout_rate(planners[p], duration_s=fastmode
                             if p in planners else np.nan for p in curve["planner"]]
 curve["family"] = np.where(curve["planner"].str.startswith("paper"), "paper()-style", "tuned()-style")
 curve["fell"] = curve["walk_falls"] / curve["walks"]
-fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-sns.scatterplot(data=curve, x="rollouts_per_s", y="fell", hue="family", style="family", s=80, ax=axes[0])
-sns.scatterplot(data=curve, x="rollouts_per_s", y="vx_rms_error_mps", hue="family", style="family", s=80,
-                ax=axes[1], legend=False)
-sns.scatterplot(data=curve, x="rollouts_per_s", y="realtime_factor", hue="family", style="family", s=80,
-                ax=axes[2], legend=False)
-for ax, label in zip(axes, ["share of 60 s walks that fell", "RMS vx error of the walks that held (m/s)",
-                            "real-time factor on this machine (alone)"]):
+curve["push_fell"] = curve["push_falls"] / curve["pushes"].where(curve["pushes"] > 0)
+fig, axes = plt.subplots(1, 4, figsize=(18, 4))
+for ax, y in zip(axes, ["fell", "push_fell", "vx_rms_error_mps", "realtime_factor"]):
+    sns.scatterplot(data=curve, x="rollouts_per_s", y=y, hue="family", style="family", s=80, ax=ax,
+                    legend=ax is axes[0])
+for ax, label in zip(axes, ["share of 60 s walks that fell", "share of lateral 150 N pushes that fell",
+                            "RMS vx error of the walks that held (m/s)", "real-time factor on this machine (alone)"]):
     ax.set_xscale("log")
     ax.set_xlabel("rollouts per simulated second")
     ax.set_ylabel(label)
 for _, r in curve.iterrows():
     axes[0].annotate(r["planner"], (r["rollouts_per_s"], r["fell"]), fontsize=7, xytext=(3, 3),
                      textcoords="offset points")
-axes[2].axhline(1.0, color="0.5", lw=1, ls="--")
+axes[3].axhline(1.0, color="0.5", lw=1, ls="--")
 fig.suptitle(f"Falls, tracking and speed against the planner's compute (tuning seeds {list(CURVE_SEEDS)})")
 fig.tight_layout()
 plt.show()
@@ -198,7 +201,7 @@ plt.show()
 # simulation, for each planner of the curve:
 
 # %%
-curve_trials.groupby("planner", sort=False).agg(
+curve_trials[curve_trials["condition"] == "flat_60s"].groupby("planner", sort=False).agg(
     walks=("seed", "size"), fell=("failed", "sum"), leg_contact_share=("leg_contact_fraction", "mean"),
     replay_tilt_p90_rad=("replay_tilt_error_p90_rad", "mean"), mean_vx_mps=("mean_vx_mps", "mean"),
 ).round(3)
@@ -208,7 +211,8 @@ curve_trials.groupby("planner", sort=False).agg(
 #
 # * **Compute alone does not make the walker reliable.** More rounds per replan move the falls of
 #   `tuned()` (and `paper()` still falls within seconds at ten rounds, the middle of MuJoCo MPC's
-#   range): the search is not what is missing.
+#   range): the search is not what is missing. Two rounds with a heavier velocity weight
+#   (`tuned_fp20_v3_it2`) track the command best of all, and still fall in every long walk.
 # * **A perfect planning model does not either.** `tuned_exact` plans in the simulation's own
 #   model (every collision, the elliptic cone; its replay error is zero) and still falls: the
 #   model's mismatch is real but not the cause of the falls.
@@ -217,7 +221,14 @@ curve_trials.groupby("planner", sort=False).agg(
 #   the contact costs it nothing). The `foot_placement` term, which keeps each foot near its place
 #   under the hip, cuts those contacts several-fold; it is what the study's planner adds. Its price
 #   is speed: with the stride limited to the tolerance the walker is slower than the command, and
-#   asking for speed with a heavier velocity weight brings the falls back (`tuned_fp20_v2`, `_v3`).
+#   asking for speed with a heavier velocity weight brings the falls back (`tuned_fp20_v2`, `_v3`)
+#   unless the horizon grows with it (`_v3_h4`, at about three quarters of the speed).
+# * **Lateral pushes want room to step.** The variants that let a pushed robot step wide, by
+#   Raibert's rule (`_raibert`) or by looking further ahead (`_v3_h4`), held every lateral push of
+#   the curve where `tuned_fp20` (the study's planner) fell in half of them; neither walks every
+#   long walk, and three tuning seeds are too few to choose between them: they are the next
+#   candidates for the evaluation seeds, not the study's planner yet. A first-second ramp of the
+#   velocity goal (`_ramp1`) removes the start-up fall of seed 3 and nothing else.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds

@@ -20,7 +20,8 @@ Notebooks 07 to 13 are built from this package, one module per concern:
   :mod:`~go1study.experiments.tables`: mean ± std per group;
 * :mod:`~go1study.experiments.pushcurve`: the largest push as a survival curve (:func:`max_push_curve`);
 * :mod:`~go1study.experiments.policies`: every shipped PPO policy (recipe × training seed) on the
-  bars' trials of :mod:`go1study.reliability` (``data/results/rl_policies.csv``);
+  bars' trials of :mod:`go1study.reliability` (``data/results/rl_policies.csv``; a command,
+  ``python -m go1study.experiments.policies``, so imported on its own, not re-exported);
 * :mod:`~go1study.experiments.claims`: :data:`PAPER`, :data:`CLAIMS`, :func:`claims_table` (each claim
   put to a named test), :func:`settling_sensitivity` and :func:`forest_plot`.
 
@@ -122,6 +123,5 @@ from go1study.experiments.claims import (
     settling_sensitivity,
 )
 from go1study.experiments.pushcurve import PushCurveConfig, max_push_curve
-from go1study.experiments import policies
 from go1study.metrics import cumulative_energy, joint_usage
 from go1study.runner import PUSH_DIRECTIONS, Push, Scenario, Trajectory, push_along

@@ -207,7 +207,7 @@ def _foot_placement(b: RolloutBatch) -> np.ndarray:
     r = np.concatenate([c * d[..., 0] + s * d[..., 1] - off[:, 0] - ex,
                         -s * d[..., 0] + c * d[..., 1] - off[:, 1] - ey], axis=-1)
     # Free within the tolerance, which a trot's stride needs (about ±6 cm at 0.5 m/s).
-    tol = b.params.foot_placement_tol_m
+    tol = p.foot_placement_tol_m
     return np.sign(r) * np.maximum(np.abs(r) - tol, 0.0) if tol > 0 else r
 
 

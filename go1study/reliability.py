@@ -211,21 +211,13 @@ def trial_outcome(traj: runner.Trajectory, condition: str, cfg: ReliabilityConfi
 def summarize(label: str, planner_cfg: plannerlib.PlannerConfig, condition: str, seed: int,
               traj: runner.Trajectory, cfg: ReliabilityConfig, *, fall_cause: str | None = None) -> dict:
     """The row of a finished trial: :func:`trial_outcome` and the planner's compute."""
-    out = trial_outcome(traj, condition, cfg)
-    row = {"planner": label, "condition": condition, "seed": seed, "duration_s": float(traj.meta["sim_time_s"]),
-           "failed": out.pop("failed"), "failure_time_s": out.pop("failure_time_s"),
-           "failure_reason": out.pop("failure_reason"), "fall_cause": fall_cause}
-    row.update({k: out.pop(k) for k in ("mean_vx_mps", "vx_rms_error_mps", "vy_variance")})
-    row.update({
-        "realtime_factor": float(traj.meta["realtime_factor"]),
-        "n_samples": planner_cfg.n_samples, "iterations": planner_cfg.iterations,
-        "horizon_s": planner_cfg.horizon_s, "replan_period_s": planner_cfg.replan_period_s,
-        "rollouts_per_s": planner_cfg.rollouts_per_replan / planner_cfg.replan_period_s,
-        "planning_steps_per_s": planner_cfg.planning_steps_per_s,
-        "nthread": planner_cfg.threads,
-    })
-    row.update(out)
-    return row
+    return {"planner": label, "condition": condition, "seed": seed, "duration_s": float(traj.meta["sim_time_s"]),
+            "fall_cause": fall_cause, **trial_outcome(traj, condition, cfg),
+            "realtime_factor": float(traj.meta["realtime_factor"]),
+            "n_samples": planner_cfg.n_samples, "iterations": planner_cfg.iterations,
+            "horizon_s": planner_cfg.horizon_s, "replan_period_s": planner_cfg.replan_period_s,
+            "rollouts_per_s": planner_cfg.rollouts_per_replan / planner_cfg.replan_period_s,
+            "planning_steps_per_s": planner_cfg.planning_steps_per_s, "nthread": planner_cfg.threads}
 
 
 COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time_s", "failure_reason",
@@ -254,7 +246,8 @@ _TRIAL_SOURCES = {
     "metrics.py": ("-", set()),
     "falls.py": ("-", {"plot_fall", "classify", "RULES"}),
     "reliability.py": ("+", {"ReliabilityConfig", "push_start_s", "scenario", "RecordedTrial", "recorded_trial",
-                             "trial_row", "trial_outcome", "summarize", "PUSH_CONDITIONS", "CONDITIONS", "FALL_FEATURES"}),
+                             "trial_row", "trial_outcome", "summarize", "PUSH_CONDITIONS", "CONDITIONS",
+                             "FALL_FEATURES"}),
 }
 
 

@@ -164,27 +164,21 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     ``_h4`` over 0.4 s, ``_tol8`` frees the feet within 8 cm, ``_raibert`` shifts the feet's home by
     Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
+    fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
         "paper_it10": dataclasses.replace(paper, iterations=10),
         "tuned": tuned,
         "tuned_it2": dataclasses.replace(tuned, iterations=2),
-        "tuned_fp20": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)),
-        "tuned_fp20_tol8": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
-                                               .with_params(foot_placement_tol_m=0.08)),
-        "tuned_fp20_v2": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
-                                             .with_weight("velocity", 2.0)),
-        "tuned_fp20_v3": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
-                                             .with_weight("velocity", 3.0)),
-        "tuned_fp20_v3_it2": dataclasses.replace(tuned, iterations=2, cost=tuned.cost.with_weight(
-            "foot_placement", 20.0).with_weight("velocity", 3.0)),
-        "tuned_fp20_v3_h4": dataclasses.replace(tuned, horizon_s=0.4, cost=tuned.cost.with_weight(
-            "foot_placement", 20.0).with_weight("velocity", 3.0)),
-        "tuned_fp20_raibert": dataclasses.replace(tuned, cost=tuned.cost.with_weight("foot_placement", 20.0)
-                                                  .with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
-        "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0,
-                                                cost=tuned.cost.with_weight("foot_placement", 20.0)),
+        "tuned_fp20": dataclasses.replace(tuned, cost=fp20),
+        "tuned_fp20_tol8": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_tol_m=0.08)),
+        "tuned_fp20_v2": dataclasses.replace(tuned, cost=fp20.with_weight("velocity", 2.0)),
+        "tuned_fp20_v3": dataclasses.replace(tuned, cost=fp20.with_weight("velocity", 3.0)),
+        "tuned_fp20_v3_it2": dataclasses.replace(tuned, iterations=2, cost=fp20.with_weight("velocity", 3.0)),
+        "tuned_fp20_v3_h4": dataclasses.replace(tuned, horizon_s=0.4, cost=fp20.with_weight("velocity", 3.0)),
+        "tuned_fp20_raibert": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
+        "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=fp20),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }

@@ -1,7 +1,7 @@
 # The study's two commands are `make study` and `make test`; both build .venv on first use.
 #
 #   make venv    create .venv and install the pinned dependencies (torch first)
-#   make test    the test suite and every notebook in fast mode (GO1STUDY_FAST=1)
+#   make test    the test suite and every notebook in fast mode (GO1STUDY_FAST=1), on every core
 #   make study   every notebook in full mode, in order; executed copies go to outputs/notebooks/,
 #                each notebook's wall time to outputs/study_times.csv; then builds the book and
 #                redraws the README's results section from the new data/results/
@@ -26,6 +26,8 @@ TORCH := $(shell sed -n 's/^[[:space:]]*"\(torch==[^"]*\)".*/\1/p' pyproject.tom
 NOTEBOOK_SRC := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
 NOTEBOOKS := $(NOTEBOOK_SRC:.py=.ipynb)
 FAST ?=
+# pytest-xdist workers for make test: the notebooks run in order on one, the tests spread over all.
+TEST_WORKERS ?= auto
 STUDY_OUT := outputs/notebooks$(if $(FAST),_fast)
 STUDY_TIMES := outputs/study_times$(if $(FAST),_fast).csv
 BOOK_OUT := outputs/book$(if $(FAST),_fast)
@@ -51,7 +53,7 @@ notebooks/%.ipynb: notebooks/%.py $(STAMP)
 notebooks: $(NOTEBOOKS)
 
 test: $(STAMP) $(NOTEBOOKS)
-	GO1STUDY_FAST=1 $(PY) -m pytest -q tests --nbmake --nbmake-timeout=600 $(NOTEBOOKS)
+	GO1STUDY_FAST=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup tests --nbmake --nbmake-timeout=600 $(NOTEBOOKS)
 
 # Each notebook runs with notebooks/ as its working directory, as under nbmake; the executed
 # copy is written to outputs/notebooks/ (the output path is relative to the notebook's folder).

@@ -28,6 +28,7 @@ dependencies:
       - ipykernel==7.4.0
       - nbmake==1.5.5
       - pytest==9.2.0
+      - pytest-xdist==3.9.0
       # the [tune] extra
       - optuna==5.1.0
       # the [cluster] extra

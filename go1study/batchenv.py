@@ -113,6 +113,10 @@ class BatchedVecEnv(VecEnv):
         if not isinstance(config, go1env.EnvConfig):
             raise TypeError(f"config must be an EnvConfig, got {config!r}")
         check_int("n_envs", n_envs, min_value=1)
+        if config.randomization.enabled:
+            raise ValueError("BatchedVecEnv steps every env on one model, so it cannot draw each env's physics "
+                             "(EnvConfig.randomization.enabled=True): train randomized envs with "
+                             "PPOConfig.vec_env='workers'")
         self.config = config
         self.model = _spec(config).compile()
         self.layout = lay = go1.Layout(self.model)

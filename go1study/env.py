@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from go1study import model as go1
+from go1study.randomization import DomainRandomization, Randomizer
 from go1study.gait import in_stance, trot_reference_heights
 from go1study._validate import check_int, check_positive, check_real
 
@@ -173,6 +174,8 @@ class EnvConfig:
     """Weights of the reward terms."""
     push: PushConfig = field(default_factory=PushConfig)
     """Random pushes during training (off by default)."""
+    randomization: DomainRandomization = field(default_factory=DomainRandomization)
+    """Per-episode physics and ground drawn at every reset (off by default; :func:`go1study.rl.randomized`)."""
 
     def __post_init__(self):
         if not isinstance(self.scene, go1.SceneConfig):
@@ -190,6 +193,8 @@ class EnvConfig:
         check_positive("EnvConfig.action_scale_rad", self.action_scale_rad)
         check_positive("EnvConfig.episode_s", self.episode_s)
         check_real("EnvConfig.init_joint_noise_rad", self.init_joint_noise_rad, min_value=0.0, max_value=0.5)
+        if not isinstance(self.randomization, DomainRandomization):
+            raise TypeError(f"EnvConfig.randomization must be a DomainRandomization, got {self.randomization!r}")
 
     @property
     def n_substeps(self) -> int:
@@ -284,6 +289,10 @@ class Go1WalkEnv(gym.Env):
         self._last_action = np.zeros(12)
         self._max_steps = int(round(config.episode_s / config.control_dt_s))
         self._renderer = None
+        # Draws change this env's own model at every reset (after the nominal home height above).
+        self._randomizer = Randomizer(self.model, config.randomization, config.scene) \
+            if config.randomization.enabled else None
+        self.drawn: dict = {}
         self._steps = 0
         self._lifetime_steps = 0  # control steps over all episodes (the push curriculum's clock)
         self._next_push_t = np.inf
@@ -305,6 +314,8 @@ class Go1WalkEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         m, d = self.model, self.data
+        if self._randomizer is not None:
+            self.drawn = self._randomizer.apply(self.np_random)
         go1.reset_to_home(m, d)
         noise = self.config.init_joint_noise_rad
         if noise > 0:

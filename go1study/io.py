@@ -69,6 +69,7 @@ def env_config_from_dict(d: dict):
     """Rebuild an :class:`~go1study.env.EnvConfig` from :func:`config_to_dict` output."""
     from go1study import env as go1env
     from go1study import model as go1
+    from go1study import randomization
 
     d = dict(d)
     d["scene"] = go1.SceneConfig(**d["scene"])
@@ -77,4 +78,5 @@ def env_config_from_dict(d: dict):
     push = dict(d["push"])
     push["interval_s"] = tuple(push["interval_s"])
     d["push"] = go1env.PushConfig(**push)
+    d["randomization"] = randomization.from_dict(d.get("randomization"))
     return go1env.EnvConfig(**d)

@@ -18,8 +18,10 @@ wall time, versions) and ``learning_curve.csv``.
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import os
+import pickle
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +31,8 @@ import numpy as np
 from go1study import env as go1env
 from go1study import model as go1
 from go1study._validate import check_choice, check_int, check_positive, check_real
-from go1study.io import atomic_write_text, config_to_dict, env_config_from_dict
+from go1study.io import atomic_write_bytes, atomic_write_text, config_to_dict, env_config_from_dict
+from go1study.randomization import DomainRandomization
 
 
 @dataclass(frozen=True)
@@ -151,6 +154,33 @@ def tuned() -> PPOConfig:
     )
 
 
+def heading() -> PPOConfig:
+    """:func:`tuned` with a heading penalty 20 times stronger (``reward.heading`` -20 on yaw²).
+
+    At the default weight a walk that has turned by 5° loses about 0.1 % of its reward, and every
+    policy of :func:`tuned` drifts by several degrees a minute; at -20 the same 5° costs about as
+    much as 0.055 m/s of speed error in the narrow tracking kernel. A candidate for the study's
+    recipe, evaluated beside it (``python -m go1study.experiments.policies``).
+    """
+    cfg = tuned()
+    return dataclasses.replace(cfg, env=dataclasses.replace(
+        cfg.env, reward=dataclasses.replace(cfg.env.reward, heading=-20.0)))
+
+
+def randomized() -> PPOConfig:
+    """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
+    weak generalization, a named extra controller beside the study's (flat-ground) recipe.
+
+    Every episode draws foot friction, trunk mass and centre of mass, motor strength and servo
+    gains, and (half of the episodes) a heightfield from seeds no trial walks on, with the ranges
+    and reasons of :class:`go1study.randomization.DomainRandomization`. Each env draws into its own
+    model, so the envs step as separate ``Go1Walk-v0`` envs on every core (``vec_env="workers"``).
+    """
+    cfg = tuned()
+    env = dataclasses.replace(cfg.env, scene=go1.scene("uneven"), randomization=DomainRandomization(enabled=True))
+    return dataclasses.replace(cfg, env=env, vec_env="workers")
+
+
 def fast() -> PPOConfig:
     """:func:`tuned` shrunk for smoke runs and fast mode: 2 envs in one process, 2 048 steps (seconds).
     It proves the training loop; it does not walk."""
@@ -158,7 +188,7 @@ def fast() -> PPOConfig:
                                batch_size=256)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "fast": fast}
+PRESETS = {"paper": paper, "tuned": tuned, "heading": heading, "randomized": randomized, "fast": fast}
 
 
 # --------------------------------------------------------------------------------------
@@ -266,8 +296,15 @@ def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path
                 max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
                 verbose=0)
     callback = _CurveCallback(cfg.total_timesteps, progress)
+    # The policy's Normal distribution checks its arguments on every step by default; they come from
+    # the network, and the checks cost time on every step. The numbers do not change.
+    validate = torch.distributions.Distribution._validate_args
+    torch.distributions.Distribution.set_default_validate_args(False)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=cfg.total_timesteps, callback=callback)
+    try:
+        model.learn(total_timesteps=cfg.total_timesteps, callback=callback)
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(validate)
     wall = time.perf_counter() - t0
     _save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows))
     venv.close()
@@ -283,13 +320,13 @@ def _save_policy(out: Path, model, venv, cfg: PPOConfig, wall_s: float, curve) -
     from go1study.io import atomic_write_csv
     from go1study.runner import git_commit
 
-    tmp = out / "model.tmp.zip"
-    model.save(str(tmp))
-    os.replace(tmp, out / POLICY_FILES["weights"])
+    # Through memory and a unique temporary file each, so that two runs writing the same folder at
+    # once (two notebooks training the same config, say) cannot move each other's files.
+    weights = io.BytesIO()
+    model.save(weights)
+    atomic_write_bytes(out / POLICY_FILES["weights"], weights.getvalue())
     if hasattr(venv, "obs_rms"):
-        tmp = out / "vecnormalize.pkl.tmp"
-        venv.save(str(tmp))
-        os.replace(tmp, out / POLICY_FILES["normalization"])
+        atomic_write_bytes(out / POLICY_FILES["normalization"], pickle.dumps(venv))  # as VecNormalize.save
     atomic_write_text(out / POLICY_FILES["config"], json.dumps(config_to_dict(cfg), indent=2))
     meta = {"seed": cfg.seed, "total_timesteps": int(model.num_timesteps), "wall_time_s": wall_s,
             "steps_per_s": model.num_timesteps / wall_s, "package_version": go1study.__version__,

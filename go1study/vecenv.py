@@ -20,6 +20,7 @@ dummy,workers``).
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -58,6 +59,20 @@ def _serve(venv: DummyVecEnv, cmd: str, data):
     raise NotImplementedError(f"WorkerVecEnv: unknown command {cmd!r}")
 
 
+#: How long a process polls a pipe before it blocks on it (s). A blocked process that is woken
+#: by the other side's message costs a wake-up on every control step, which on a small virtual
+#: machine is as long as the step itself; polling through one step avoids it and costs a core only
+#: while a reply is due (``benchmarks/bench_train.py`` measures the whole).
+SPIN_S = 0.005
+
+
+def _spin(conn, seconds: float = SPIN_S) -> None:
+    """Poll ``conn`` until a message is there or ``seconds`` have passed (then ``recv`` blocks)."""
+    end = time.perf_counter() + seconds
+    while not conn.poll(0) and time.perf_counter() < end:
+        pass
+
+
 def _worker(remote, parent_remote, env_fns_wrapper) -> None:
     parent_remote.close()
     share_cls, env_fns = env_fns_wrapper.var
@@ -65,6 +80,7 @@ def _worker(remote, parent_remote, env_fns_wrapper) -> None:
     try:
         while True:
             try:
+                _spin(remote)
                 cmd, data = remote.recv()
             except EOFError:
                 break
@@ -173,7 +189,10 @@ class WorkerVecEnv(VecEnv):
         self.waiting = True
 
     def step_wait(self):
-        results = [remote.recv() for remote in self.remotes]
+        results = [self.remotes[0].recv()]
+        for remote in self.remotes[1:]:
+            _spin(remote)
+            results.append(remote.recv())
         self.waiting = False
         obs = np.concatenate([r[0] for r in results])
         rews = np.concatenate([r[1] for r in results])

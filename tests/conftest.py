@@ -27,3 +27,11 @@ def in_tmp_dir(tmp_path, monkeypatch):
     """Run in a temporary folder: MuJoCo writes MUJOCO_LOG.TXT into the working directory on warnings."""
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``make test`` runs ``-n auto --dist loadgroup``) every notebook goes to one
+    worker, in the order given: the results notebook reads the tables the notebooks before it write."""
+    for item in items:
+        if item.path.suffix == ".ipynb":
+            item.add_marker(pytest.mark.xdist_group("notebooks"))

@@ -123,6 +123,35 @@ def test_cli_trains_a_preset(tmp_path):
     assert json.loads((tmp_path / "meta.json").read_text())["seed"] == 3
 
 
+def test_two_saves_into_one_folder_at_once_both_succeed_and_leave_no_temporary_files(tiny_policy, tmp_path):
+    # Two notebooks may train the same config into the same cache folder at once.
+    from concurrent.futures import ThreadPoolExecutor
+
+    from stable_baselines3 import PPO
+
+    model = PPO.load(str(tiny_policy / "model.zip"), device="cpu")
+    venv = rl._make_vec_env(TINY)
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            futures = [pool.submit(rl._save_policy, tmp_path, model, venv, TINY, 1.0, pd.DataFrame({"a": [1]}))
+                       for _ in range(4)]
+            for f in futures:
+                f.result()
+    finally:
+        venv.close()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(POLICY_FILES)
+    assert rl.load_config(tmp_path) == TINY
+    assert rl.PPOController(tmp_path).obs_mean is not None
+
+
+def test_training_leaves_the_distribution_checks_as_it_found_them(tmp_path):
+    import torch
+
+    before = torch.distributions.Distribution._validate_args
+    rl.train(dataclasses.replace(TINY, total_timesteps=128), tmp_path, progress=False)
+    assert torch.distributions.Distribution._validate_args == before
+
+
 # --------------------------------------------------------------------------------------
 # Presets and validation
 # --------------------------------------------------------------------------------------
@@ -133,6 +162,13 @@ def test_paper_preset_is_the_papers_ppo():
     sb3 = {"batch_size": 64, "n_epochs": 10, "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0, "vf_coef": 0.5,
            "max_grad_norm": 0.5, "net_arch": (64, 64), "log_std_init": 0.0, "n_envs": 1}
     assert {k: getattr(cfg, k) for k in sb3} == sb3
+
+
+def test_heading_preset_is_tuned_with_a_stronger_heading_penalty_only():
+    tuned, heading = rl.tuned(), rl.heading()
+    assert heading.env.reward.heading == 20 * tuned.env.reward.heading < 0
+    assert heading == dataclasses.replace(tuned, env=dataclasses.replace(
+        tuned.env, reward=dataclasses.replace(tuned.env.reward, heading=heading.env.reward.heading)))
 
 
 def test_tuned_preset_trains_with_pushes_on_many_envs():

@@ -9,7 +9,7 @@ import pytest
 
 from go1study import env as go1env
 from go1study import rl
-from go1study.vecenv import split
+from go1study.vecenv import _spin, split
 
 #: Short episodes and strong pushes, so that envs terminate and truncate (and auto-reset) within the test.
 CFG = dataclasses.replace(
@@ -17,6 +17,24 @@ CFG = dataclasses.replace(
     env=dataclasses.replace(rl.tuned().env, episode_s=0.4,
                             push=go1env.PushConfig(enabled=True, min_force_n=300.0, max_force_n=400.0,
                                                    interval_s=(0.1, 0.3))))
+
+
+def test_spin_returns_when_a_message_is_waiting_or_when_its_time_is_up():
+    import multiprocessing as mp
+    import time
+
+    a, b = mp.Pipe()
+    t0 = time.perf_counter()
+    _spin(b, 0.05)
+    assert time.perf_counter() - t0 >= 0.05 and not b.poll(0)  # nothing came: it gave up after its time
+    a.send("step")
+    t0 = time.perf_counter()
+    _spin(b, 5.0)
+    assert time.perf_counter() - t0 < 1.0 and b.recv() == "step"  # returned at once, the message unread
+    a.close()
+    _spin(b, 5.0)  # a closed pipe is readable (its EOF): recv raises, spinning does not hang
+    with pytest.raises(EOFError):
+        b.recv()
 
 
 def test_split_gives_contiguous_shares_that_differ_by_at_most_one():

@@ -28,7 +28,7 @@
 # estimate from the real-time factors). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
-from go1study import experiments, fastmode
+from go1study import experiments, fastmode, reliability, seeds
 from go1study import model as go1
 
 #: The walks (seeds, length, start-up), the foot friction of the slippery floor (the authors used
@@ -40,6 +40,11 @@ SCENES = CONFIG.scenes()
 MPC_PLANNER = experiments.study_planner()
 #: Images and videos: size in pixels, frame rate and simulated seconds shown.
 VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=5.0), experiments.VideoConfig.fast())
+#: Domain randomization: the trials (the reliability study's 20 s slippery and uneven walks, each
+#: seed on a heightfield of its own), their seeds, and the shipped policies of the two recipes.
+GROUND_TRIALS = fastmode.pick(reliability.ReliabilityConfig.paper(), reliability.ReliabilityConfig.fast())
+GROUND_SEEDS = seeds.evaluation_seeds()
+RECIPES = ("tuned", "randomized")
 
 # %%
 import dataclasses  # noqa: F401  (the "Try it" exercises use it)
@@ -154,6 +159,60 @@ videos = {traj.meta["label"]: experiments.video(traj, fps=VIDEO.fps, width=width
           for traj in trajectories if traj.meta["scenario"]["scene"]["name"] == "uneven"
           and traj.meta["seed"] == WALK.seeds[0]}
 media.show_videos(videos, fps=VIDEO.fps)
+
+# %% [markdown]
+# ## Does domain randomization close the gap?
+#
+# The paper's conclusion proposes domain randomization for RL's weak generalization; nobody had
+# measured it on this comparison. `rl.randomized()` is the study's recipe trained on drawn physics:
+# every episode draws foot friction (0.15–1.0), trunk mass (−1 to +2 kg) and centre of mass
+# (±3 cm), motor strength (±15 %), servo gains, and in half of the episodes a heightfield from
+# seeds no trial walks on (`go1study.randomization`, each range with its reason). Here it walks
+# beside the study's RL recipe (every shipped training seed) and the study's MPC on the
+# reliability study's grounds: 20 s on the slippery floor (friction 0.2, inside the training
+# range) and 20 s on uneven ground, each evaluation seed on a heightfield of its own (never a
+# training field). Falls are k of n with Fisher's exact test; distance, speed and lateral-velocity
+# variance are compared over the walks that stayed up, with Welch's t.
+
+# %%
+from go1study.experiments import grounds, policies
+
+shipped = [d for d in policies.shipped_policies() if policies.recipe_of(d) in RECIPES]
+ground_specs = [experiments.ppo(d, label=f"RL ({policies.recipe_of(d)})") for d in shipped]
+ground_specs.append(experiments.mpc(MPC_PLANNER, label="MPC"))
+print("policies:", ", ".join(d.name for d in shipped))
+ground = grounds.evaluate(ground_specs, seeds=GROUND_SEEDS, cfg=GROUND_TRIALS)
+grounds.summary(ground)
+
+# %% [markdown]
+# Each recipe pools its training seeds above; the spread between the seeds of one recipe, falls
+# per policy:
+
+# %%
+ground.assign(policy_seed=ground["policy_seed"].fillna(-1).astype(int)).pivot_table(
+    index=["controller", "policy_seed"], columns="condition", values="failed", aggfunc="sum")
+
+# %%
+pairs = [("RL (randomized)", "RL (tuned)"), ("RL (randomized)", "MPC"), ("RL (tuned)", "MPC")]
+ground_tests = grounds.comparison(ground, pairs)
+ground_tests.round(4)
+
+# %%
+fig, ax = plt.subplots(figsize=(8, 4))
+sns.barplot(data=ground[~ground["failed"].astype(bool)], x="condition", y="distance_m", hue="controller",
+            errorbar=("ci", 95), capsize=0.1, ax=ax)
+ax.axhline(GROUND_TRIALS.command_vx_mps * GROUND_TRIALS.terrain_s, color="k", linestyle="--",
+           label=f"{GROUND_TRIALS.command_vx_mps:g} m/s × {GROUND_TRIALS.terrain_s:g} s")
+ax.set(xlabel="ground", ylabel="distance travelled (m)",
+       title="Walks that stayed up: distance per ground (mean, 95 % interval)")
+ax.legend(fontsize="small")
+plt.show()
+
+# %% [markdown]
+# The answer, in words, from the tests above (a difference counts at p < 0.05):
+
+# %%
+grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline="RL (tuned)", mpc="MPC")
 
 # %% [markdown]
 # ## Try it

@@ -42,7 +42,8 @@ def test_shipped_policies_are_the_folders_with_weights(tmp_path):
 
 
 def _trajectory(t, vx, yaw, y=None, *, failed=False, push=None):
-    frame = pd.DataFrame({"t": t, "vx": vx, "vy": np.zeros_like(t), "yaw": yaw, "y": np.zeros_like(t) if y is None else y})
+    frame = pd.DataFrame({"t": t, "vx": vx, "vy": np.zeros_like(t), "yaw": yaw, "x": 0.4 * t,
+                          "y": np.zeros_like(t) if y is None else y})
     meta = {"failed": failed, "failure_time_s": 1.0 if failed else None, "failure_reason": "x" if failed else None,
             "scenario": {"pushes": [push] if push else []}}
     return Trajectory(frame=frame, meta=meta)
@@ -58,6 +59,8 @@ def test_outcome_of_a_walk_by_hand():
     assert row["mean_vx_mps"] == pytest.approx(0.45)
     assert row["vx_rms_error_mps"] == pytest.approx(0.05)
     assert row["lateral_drift_m"] == pytest.approx(-0.02 * t[-1])
+    assert row["distance_m"] == pytest.approx(np.hypot(0.4, 0.02) * t[-1])  # net, from start to end
+    assert row["vy_variance"] == 0.0
     assert np.isnan(row["met_push_bar"]) and not row["failed"]
 
 

@@ -2,8 +2,8 @@
 
 A trained policy is one draw of its recipe, so the study evaluates every policy folder it ships
 (``data/policies/ppo_<recipe>`` or ``ppo_<recipe>_s<training seed>``) on the same trials as the
-MPC's reliability study (:func:`go1study.reliability.scenario`: 60 s flat walks and the 150 N
-pushes), through the cached :func:`~go1study.experiments.trials.run_many`. Table:
+MPC's reliability study (:func:`go1study.reliability.scenario`: 60 s flat walks, the 150 N
+pushes, 20 s on slippery and uneven ground), through the cached :func:`~go1study.experiments.trials.run_many`. Table:
 ``data/results/rl_policies.csv``, written by ``python -m go1study.experiments.policies``.
 """
 
@@ -26,12 +26,14 @@ from go1study.experiments.trials import run_many, trial_row
 from go1study.paths import POLICY_DIR
 from go1study.runner import Trajectory
 
-#: The trials every policy runs: the MPC reliability study's walk and push conditions.
-CONDITIONS = ("flat_60s", "push_+x", "push_-x", "push_+y", "push_-y")
+#: The trials every policy runs: the MPC reliability study's, walks, pushes and the two grounds
+#: (20 s on the slippery floor and on a heightfield of the trial's own seed).
+CONDITIONS = reliability.CONDITIONS
 _FOLDER = re.compile(r"^ppo_(?P<recipe>[a-z0-9]+?)(?:_s(?P<seed>\d+))?$")
 #: The table's columns, in order.
 COLUMNS = ["recipe", "policy_seed", "policy", "condition", "seed", "failed", "failure_time_s", "failure_reason",
-           "mean_vx_mps", "vx_rms_error_mps", "heading_drift_deg", "lateral_drift_m", "push_start_s",
+           "mean_vx_mps", "vx_rms_error_mps", "vy_variance", "distance_m", "heading_drift_deg", "lateral_drift_m",
+           "push_start_s",
            "settling_time_s", "met_push_bar", "realtime_factor", "trial_key"]
 
 
@@ -56,6 +58,9 @@ def outcome(traj: Trajectory, condition: str, cfg: reliability.ReliabilityConfig
     """The columns of one trial that the bars read: :func:`go1study.reliability.trial_outcome`,
     the MPC's own definition, so that both controllers are held to the same rule."""
     row = reliability.trial_outcome(traj, condition, cfg)
+    f = traj.frame  # and the net distance the CoM covered, as the terrain experiment reports it
+    row["distance_m"] = float(np.hypot(f["x"].iloc[-1] - f["x"].iloc[0], f["y"].iloc[-1] - f["y"].iloc[0])) \
+        if len(f) else np.nan
     return {k: row[k] for k in COLUMNS if k in row}
 
 

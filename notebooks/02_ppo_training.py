@@ -34,7 +34,8 @@ from go1study import fastmode, rl
 #: Train here (True) or read the shipped policy (False). Fast mode trains the tiny rl.fast()
 #: preset, which proves the loop and does not walk.
 RETRAIN = fastmode.pick(False, True)
-#: The presets trained when RETRAIN is set, by name.
+#: The presets trained when RETRAIN is set, by name (rl.PRESETS has the others: rl.heading(), a
+#: stronger heading penalty, and rl.randomized(), the domain-randomized recipe of notebook 11).
 TRAIN_PRESETS = fastmode.pick({"tuned": rl.tuned(), "paper": rl.paper()}, {"fast": rl.fast()})
 
 # %%

@@ -143,7 +143,12 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # within 0.5 ± 0.05 m/s; at most 1 of the 40 pushes falls and vx is back within 0.1 m/s of the
 # command within 2 s in at least 38; the heading drifts less than 3° over a walk on average. In
 # full mode the table is `data/results/rl_policies.csv` (also written by
-# `python -m go1study.experiments.policies`).
+# `python -m go1study.experiments.policies`). Beside the study's recipe `tuned` stand two others,
+# each with its own training seeds: `heading` (`rl.heading()`: the same recipe with a heading
+# penalty 20 times stronger, against the drift every `tuned` policy shows) and `randomized`
+# (`rl.randomized()`: trained on drawn physics and ground, the subject of notebook 11). Every
+# policy also walks 20 s on the slippery floor and on uneven ground; the bars read the flat walks
+# and the pushes only.
 
 # %%
 policy_table = policies.evaluate(POLICY_DIRS, seeds=POLICY_SEEDS, cfg=POLICY_TRIALS)

@@ -22,6 +22,8 @@ Notebooks 07 to 13 are built from this package, one module per concern:
 * :mod:`~go1study.experiments.policies`: every shipped PPO policy (recipe × training seed) on the
   bars' trials of :mod:`go1study.reliability` (``data/results/rl_policies.csv``; a command,
   ``python -m go1study.experiments.policies``, so imported on its own, not re-exported);
+* :mod:`~go1study.experiments.grounds`: every controller on the slippery floor and held-out
+  heightfields, each pair put to a test (does domain randomization close the gap? notebook 11);
 * :mod:`~go1study.experiments.claims`: :data:`PAPER`, :data:`CLAIMS`, :func:`claims_table` (each claim
   put to a named test), :func:`settling_sensitivity` and :func:`forest_plot`.
 

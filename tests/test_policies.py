@@ -85,7 +85,8 @@ def test_a_push_trial_that_ends_before_the_push_ends_misses_the_bar():
 
 
 def test_the_shipped_policy_on_two_short_trials():
-    table = policies.evaluate(policies.shipped_policies()[:1], conditions=("flat_60s", "push_+y"), seeds=(100,),
+    tuned = [d for d in policies.shipped_policies() if d.name == "ppo_tuned"]
+    table = policies.evaluate(tuned, conditions=("flat_60s", "push_+y"), seeds=(100,),
                               cfg=CFG, progress=False)
     assert list(table.columns) == policies.COLUMNS
     assert table["condition"].tolist() == ["flat_60s", "push_+y"]

@@ -145,9 +145,10 @@ def test_viewer_opens_steps_and_shows_the_robot(xvfb):
         pytest.skip("xwd is missing: `apt-get install x11-apps` to take the viewer's screenshot")
     env = dict(os.environ, DISPLAY=xvfb, MUJOCO_GL="glfw")
     env.pop("WAYLAND_DISPLAY", None)
-    # 300 steps of the policy's 0.02 s: 6 s simulated, with a scheduled push at 0.5 s.
+    # 1500 steps of the policy's 0.02 s: 30 s simulated, with a scheduled push at 0.5 s; long
+    # enough that the viewer still runs when the key is pressed on a loaded machine.
     proc = subprocess.Popen([sys.executable, "-m", "go1study.watch", "--controller", "rl", "--scene", "flat",
-                             "--push", "+y:150:0.5", "--duration-s", "30", "--max-steps", "300"],
+                             "--push", "+y:150:0.5", "--duration-s", "30", "--max-steps", "1500"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                             cwd=paths.REPO_ROOT)
     lines: list[str] = []
@@ -180,6 +181,6 @@ def test_viewer_opens_steps_and_shows_the_robot(xvfb):
             proc.kill()
             proc.wait()
     output = "".join(lines)
-    assert "stopped at 6.00 s simulated after 300 steps" in output, output
+    assert "stopped at 30.00 s simulated after 1500 steps" in output, output
     if xdotool and window:
         assert "push by hand: +y 150 N" in output, output

@@ -41,7 +41,7 @@ TRIAL_CODE = {
     "common": ("runner.py", "model.py", "terrain.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
     "mpc": ("planner/__init__.py", "planner/splines.py", "planner/config.py", "planner/sampler.py",
             "planner/controller.py", "costs.py", "gait.py"),
-    "ppo": ("rl.py", "env.py", "gait.py"),
+    "ppo": ("rl.py", "env.py", "gait.py", "randomization.py"),
     "stand": (),
 }
 

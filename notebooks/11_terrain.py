@@ -25,7 +25,10 @@
 # the flat walks are those of notebook 07 and come from the cache if it ran. PPO (about 30× real
 # time) needs about 20 s; MPC (about 0.7× real time) about 10 minutes for the two new scenes (5 more
 # without notebook 07's cache); the images and videos a few minutes: **about 13 minutes** in all (an
-# estimate from the real-time factors). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+# estimate from the real-time factors). The domain-randomization section adds the reliability
+# study's 20 s slippery and uneven walks for every shipped policy and the MPC: 12 minutes here
+# for three policies and the MPC, two trials at a time, nearly all of it the MPC (about 0.2× real
+# time on uneven ground). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode, reliability, seeds
@@ -181,6 +184,9 @@ shipped = [d for d in policies.shipped_policies() if policies.recipe_of(d) in RE
 ground_specs = [experiments.ppo(d, label=f"RL ({policies.recipe_of(d)})") for d in shipped]
 ground_specs.append(experiments.mpc(MPC_PLANNER, label="MPC"))
 print("policies:", ", ".join(d.name for d in shipped))
+if not any(policies.recipe_of(d) == "randomized" for d in shipped):
+    print("no randomized policy is shipped yet: train one with `python -m go1study.rl train --preset randomized "
+          "--out data/policies/ppo_randomized` (about an hour on 2 cores); the comparison below is RL against MPC")
 ground = grounds.evaluate(ground_specs, seeds=GROUND_SEEDS, cfg=GROUND_TRIALS)
 grounds.summary(ground)
 
@@ -209,10 +215,22 @@ ax.legend(fontsize="small")
 plt.show()
 
 # %% [markdown]
-# The answer, in words, from the tests above (a difference counts at p < 0.05):
+# The answer, in words, from the tests above (a difference counts at p < 0.05; "no test" where a
+# side has no trials):
 
 # %%
 grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline="RL (tuned)", mpc="MPC")
+
+# %% [markdown]
+# **What the full run showed** (evaluation seeds 100–109, before a randomized policy was shipped):
+# the study's three `tuned` policies fell in 9 of 30 slippery walks (all 9 by training seed 1)
+# and 11 of 30 uneven ones (4, 5 and 2 by seeds 0, 1, 2); the MPC, which plans with the ground's
+# own friction and heightfield, fell in 1 of 10 and 6 of 10. Neither fall difference is shown by
+# Fisher's test (p = 0.40 and 0.27). The RL walks that stayed up went further (9.8 against 8.1 m
+# slippery, 9.0 against 8.2 m uneven; Welch p < 0.01) with less lateral wobble. So the paper's
+# question is open in both directions here: the MPC's model of the ground did not keep it up on
+# uneven ground, and whether randomization helps the policy is the row above once
+# `ppo_randomized` is trained.
 
 # %% [markdown]
 # ## Try it

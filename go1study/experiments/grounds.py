@@ -3,8 +3,8 @@ study's RL and MPC on the slippery floor and on heightfields it never trained on
 
 The trials are the reliability study's ``slippery_20s`` and ``uneven_20s`` (a heightfield of the
 trial's own seed, so every evaluation seed walks a field of its own) on the evaluation seeds, run
-for every controller through the cached :func:`~go1study.experiments.trials.run_many` and scored by
-:func:`go1study.experiments.policies.outcome`. :func:`comparison` puts each pair to a named test:
+for every controller through :func:`go1study.experiments.policies.run_trials` (cached, and scored
+by the same rule as every policy's trials). :func:`comparison` puts each pair to a named test:
 Fisher's exact test on the falls, Welch's t on the walks that did not fall.
 """
 
@@ -16,10 +16,8 @@ import numpy as np
 import pandas as pd
 
 from go1study import reliability, stats
-from go1study import seeds as seedlib
-from go1study.experiments.policies import outcome
+from go1study.experiments.policies import run_trials
 from go1study.experiments.specs import ControllerSpec
-from go1study.experiments.trials import run_many, trial_row
 
 #: The two grounds of the comparison, as conditions of :mod:`go1study.reliability`.
 GROUND_CONDITIONS = ("slippery_20s", "uneven_20s")
@@ -32,16 +30,10 @@ def evaluate(specs: Sequence[ControllerSpec], conditions: Iterable[str] = GROUND
              progress: bool = True, executor=None) -> pd.DataFrame:
     """Every controller on every (ground, seed): one row per trial, labelled by ``spec.label``."""
     cfg = reliability.default_config() if cfg is None else cfg
-    seeds = seedlib.evaluation_seeds() if seeds is None else tuple(seeds)
-    jobs = [(spec, c, s) for spec in specs for c in conditions for s in seeds]
-    pairs = [(spec, reliability.scenario(c, s, cfg)) for spec, c, s in jobs]
-    trajs = run_many(pairs, executor=executor, progress=progress, desc="ground trials")
-    rows = []
-    for (spec, c, s), (_, sc), traj in zip(jobs, pairs, trajs):
-        base = trial_row(spec, sc, traj)
-        rows.append({"controller": spec.label, "policy_seed": base["policy_seed"], "condition": c, "seed": s,
-                     **outcome(traj, c, cfg), "trial_key": base["trial_key"]})
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"controller": spec.label, "policy_seed": base["policy_seed"], "condition": c, "seed": s,
+                          **out, "trial_key": base["trial_key"]}
+                         for spec, c, s, base, out in run_trials(specs, conditions, seeds, cfg, progress=progress,
+                                                                 executor=executor, desc="ground trials")])
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:

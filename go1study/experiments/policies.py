@@ -81,21 +81,29 @@ def evaluate(policy_dirs: Sequence[str | Path] | None = None, conditions: Iterab
     dirs = [Path(d) for d in (shipped_policies() if policy_dirs is None else policy_dirs)]
     if not dirs:
         raise ValueError(f"no policy folders to evaluate (none with {rl.POLICY_FILES['weights']} under {POLICY_DIR})")
+    specs: list[ControllerSpec] = [ppo(policy_dir=str(d), label=d.name) for d in dirs]
+    rows = [{"recipe": recipe_of(spec.policy_dir), "policy_seed": base["policy_seed"], "policy": spec.label,
+             "condition": c, "seed": s, "realtime_factor": base["realtime_factor"], "trial_key": base["trial_key"],
+             **out}
+            for spec, c, s, base, out in run_trials(specs, conditions, seeds, cfg, progress=progress,
+                                                    executor=executor, desc="policy trials")]
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def run_trials(specs: Sequence[ControllerSpec], conditions: Iterable[str], seeds: Iterable[int] | None,
+               cfg: reliability.ReliabilityConfig, *, progress: bool = True, executor=None,
+               desc: str = "trials") -> list[tuple]:
+    """Every controller on every (condition, seed) of the reliability study, through the cached
+    :func:`run_many`: one ``(spec, condition, seed, trial_row, outcome)`` per trial, in that order."""
     conditions = list(conditions)
     for c in conditions:
         check_choice("conditions", c, CONDITIONS)
     seeds = seedlib.evaluation_seeds() if seeds is None else tuple(seeds)
-    specs: list[ControllerSpec] = [ppo(policy_dir=str(d), label=d.name) for d in dirs]
     jobs = [(spec, c, s) for spec in specs for c in conditions for s in seeds]
     pairs = [(spec, reliability.scenario(c, s, cfg)) for spec, c, s in jobs]
-    trajs = run_many(pairs, executor=executor, progress=progress, desc="policy trials")
-    rows = []
-    for (spec, c, s), (_, sc), traj in zip(jobs, pairs, trajs):
-        base = trial_row(spec, sc, traj)
-        rows.append({"recipe": recipe_of(spec.policy_dir), "policy_seed": base["policy_seed"], "policy": spec.label,
-                     "condition": c, "seed": s, "realtime_factor": base["realtime_factor"],
-                     "trial_key": base["trial_key"], **outcome(traj, c, cfg)})
-    return pd.DataFrame(rows, columns=COLUMNS)
+    trajs = run_many(pairs, executor=executor, progress=progress, desc=desc)
+    return [(spec, c, s, trial_row(spec, sc, traj), outcome(traj, c, cfg))
+            for (spec, c, s), (_, sc), traj in zip(jobs, pairs, trajs)]
 
 
 def bars(table: pd.DataFrame) -> pd.DataFrame:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from go1study import reliability, rl
+from go1study import metrics, reliability, rl
 from go1study import seeds as seedlib
 from go1study._validate import check_choice
 from go1study.experiments.results import write_results
@@ -59,8 +59,7 @@ def outcome(traj: Trajectory, condition: str, cfg: reliability.ReliabilityConfig
     the MPC's own definition, so that both controllers are held to the same rule."""
     row = reliability.trial_outcome(traj, condition, cfg)
     f = traj.frame  # and the net distance the CoM covered, as the terrain experiment reports it
-    row["distance_m"] = float(np.hypot(f["x"].iloc[-1] - f["x"].iloc[0], f["y"].iloc[-1] - f["y"].iloc[0])) \
-        if len(f) else np.nan
+    row["distance_m"] = metrics.distance_travelled(f["x"], f["y"]) if len(f) else np.nan
     return {k: row[k] for k in COLUMNS if k in row}
 
 

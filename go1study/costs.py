@@ -211,6 +211,19 @@ def _foot_placement(b: RolloutBatch) -> np.ndarray:
     return np.sign(r) * np.maximum(np.abs(r) - tol, 0.0) if tol > 0 else r
 
 
+def _stance_width(b: RolloutBatch) -> np.ndarray:
+    # How far the left and right feet of the front pair and of the hind pair stand closer than
+    # stance_width_m, across the heading: the feet-only planning model lets legs cross under the
+    # trunk, and in the simulation the feet then strike each other.
+    feet = b.feet_pos()[..., :2]
+    x = b.sensor("trunk_xaxis")[..., :2]
+    norm = np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2) + 1e-9
+    c, s = (x[..., 0] / norm)[..., None], (x[..., 1] / norm)[..., None]
+    lateral = -s * feet[..., 0] + c * feet[..., 1]
+    width = lateral[..., [0, 2]] - lateral[..., [1, 3]]  # FL − FR, RL − RR
+    return np.maximum(b.params.stance_width_m - width, 0.0)
+
+
 def _knee_clearance(b: RolloutBatch) -> np.ndarray:
     # Zero while every knee is at least knee_clearance_m above the lowest foot, growing as it
     # drops below: knee and shank strikes are the usual way a sampled plan falls.
@@ -246,6 +259,8 @@ RESIDUALS = {
     "lateral": (_lateral, "CoM y minus lateral_target_m (1, m)"),
     "foot_placement": (_foot_placement, "each foot's horizontal offset from the trunk, heading frame, minus its "
                                         "home offset under the hip, beyond foot_placement_tol_m (8, m)"),
+    "stance_width": (_stance_width, "how far the front and the hind feet stand closer than stance_width_m "
+                                    "across the heading (2, m)"),
     "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
     "shin_clearance": (_shin_clearance, "how far each lower shank is below shin_clearance_m above the ground (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
@@ -323,11 +338,15 @@ class CostParams:
     """Largest shift of ``foot_placement``'s home offsets by ``foot_placement_gain_s`` (m)."""
     shin_clearance_m: float = 0.04
     """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
+    stance_width_m: float = 0.18
+    """Lateral distance between the left and right feet of a pair below which ``stance_width`` costs
+    (m); they stand 0.25 m apart at home and touch at about 0.04 m."""
 
     def __post_init__(self):
         check_real("CostParams.foot_placement_tol_m", self.foot_placement_tol_m, min_value=0.0)
         check_real("CostParams.foot_placement_gain_s", self.foot_placement_gain_s, min_value=0.0)
         check_positive("CostParams.foot_placement_max_shift_m", self.foot_placement_max_shift_m)
+        check_real("CostParams.stance_width_m", self.stance_width_m, min_value=0.0)
 
 
 @dataclass(frozen=True)

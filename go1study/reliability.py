@@ -400,34 +400,60 @@ def _json_default(x):
 # ----------------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------------
+def _curve_meta(planners: dict, cfg: ReliabilityConfig, partial: bool) -> dict:
+    """The compute table's meta for a run of ``planners``: their configs and, for every planner in
+    the table, the commit that ran its trials (a partial run keeps the other planners' entries)."""
+    from go1study.experiments.results import git_state
+    from go1study.reliability_report import COMPUTE_TABLE
+
+    meta_path = COMPUTE_TABLE.with_suffix(".meta.json")
+    old = json.loads(meta_path.read_text()) if partial and meta_path.is_file() else {}
+    configs = {**old.get("planners", {}), **{n: config_to_dict(c) for n, c in planners.items()}}
+    commits = old.get("planner_commits") or {n: old.get("git_commit") for n in old.get("planners", {})}
+    commits.update({n: git_state().get("git_commit") for n in planners})
+    return {"trials": config_to_dict(cfg), "planners": configs, "planner_commits": commits}
+
+
 def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
     from go1study.reliability_report import bars, compute_curve, curve_planners, falls_by_condition, CURVE_SEEDS, \
-        CURVE_CONDITIONS, write_compute_table
+        CURVE_CONDITIONS, merge_curve_rows, write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
     p.add_argument("what", choices=("bars", "curve"),
                    help="bars: the study planner on the evaluation seeds -> data/results/mpc_reliability.csv; "
                         "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv")
-    p.add_argument("--planners", default="study",
-                   help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)})")
+    p.add_argument("--planners", default=None,
+                   help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)}; "
+                        "default: study); "
+                        "curve: comma-separated planners of reliability_report.curve_planners, whose rows "
+                        "replace theirs in the committed table (default: every one)")
     p.add_argument("--conditions", default=None, help="comma-separated conditions (default: bars all, curve those of "
                                                               "reliability_report.CURVE_CONDITIONS)")
-    p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's)")
+    p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's); "
+                                                           "curve: tuning seeds 1 to N (default: CURVE_SEEDS)")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
     p.add_argument("--cached-only", action="store_true", help="run nothing: write the table of the trials cached")
     args = p.parse_args(argv)
     cfg = default_config()
     if args.what == "curve":
         conditions = args.conditions.split(",") if args.conditions else list(CURVE_CONDITIONS)
-        planners = {n: dataclasses.replace(c, nthread=args.threads) for n, c in curve_planners().items()}
-        table = sweep(planners, conditions, CURVE_SEEDS, cfg=cfg, cached_only=args.cached_only)
-        path = write_compute_table(table, extra={"trials": config_to_dict(cfg),
-                                                 "planners": {n: config_to_dict(c) for n, c in planners.items()}})
+        every = curve_planners()
+        names = list(every) if args.planners is None else [n for n in args.planners.split(",") if n]
+        for n in names:
+            check_choice("--planners", n, every)
+        planners = {n: dataclasses.replace(every[n], nthread=args.threads) for n in names}
+        curve_seeds = CURVE_SEEDS if args.seeds is None else seedlib.tuning_seeds(args.seeds + 1)[1:]
+        table = sweep(planners, conditions, curve_seeds, cfg=cfg, cached_only=args.cached_only)
+        partial = len(names) < len(every) or tuple(curve_seeds) != tuple(CURVE_SEEDS)
+        extra = _curve_meta(planners, cfg, partial)
+        if partial:
+            table = merge_curve_rows(table)
+        path = write_compute_table(table, extra=extra)
         print(compute_curve(table).to_string(index=False))
     else:
-        names = [n for n in args.planners.split(",") if n]
+        names = [n for n in (args.planners or "study").split(",") if n]
         for n in names:
             check_choice("--planners", n, plannerlib.PRESETS)
         conditions = (args.conditions or ",".join(CONDITIONS)).split(",")

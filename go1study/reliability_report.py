@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from go1study import falls, fastmode, runner
+from go1study import falls, fastmode, runner, stats
 from go1study import model as go1
 from go1study import planner as plannerlib
 from go1study.io import atomic_write_text
@@ -66,12 +66,32 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
+def _rate_columns(falls: int, minutes: float) -> dict:
+    rate, low, high = stats.fall_rate(falls, minutes)
+    return {"walk_min": minutes, "falls_per_min": rate, "falls_per_min_low": low, "falls_per_min_high": high}
+
+
+def compare_walk_falls(table: pd.DataFrame, a: str, b: str) -> stats.Comparison:
+    """Planner ``a``'s flat-walk falls per minute walked against planner ``b``'s (the Poisson E-test)."""
+    out = []
+    for label in (a, b):
+        w = table[(table["planner"] == label) & (table["condition"] == "flat_60s")]
+        if w.empty:
+            raise ValueError(f"no flat_60s walks of planner {label!r} in the table; planners: "
+                             f"{sorted(table['planner'].unique())}")
+        out.append((int(w["failed"].sum()), float(w["duration_s"].sum()) / 60.0, len(w)))
+    (ka, ma, na), (kb, mb, nb) = out
+    return stats.compare_fall_rates(ka, ma, kb, mb, n_a=na, n_b=nb)
+
+
 def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
     """Falls and tracking against the planner's compute: one row per planner.
 
     ``rollouts_per_s`` is candidates × rounds per replan ÷ replan period; ``walk_falls`` and
-    ``push_falls`` are fractions with their counts; tracking is the RMS vx error of the walks
-    that did not fall.
+    ``push_falls`` count the falls; ``walk_min`` is the time walked on flat ground (a walk ends at
+    its fall) and ``falls_per_min`` the fall rate with its exact 95 % interval, which compares
+    planners run on different numbers of seeds; tracking is the RMS vx error of the walks that
+    did not fall.
     """
     rows = []
     for label, t in table.groupby("planner", sort=False):
@@ -82,6 +102,7 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
             "planning_steps_per_s": float(t["planning_steps_per_s"].iloc[0]),
             "iterations": int(t["iterations"].iloc[0]), "n_samples": int(t["n_samples"].iloc[0]),
             "walks": len(walks), "walk_falls": int(walks["failed"].sum()),
+            **_rate_columns(int(walks["failed"].sum()), float(walks["duration_s"].sum()) / 60.0),
             "pushes": len(pushes), "push_falls": int(pushes["failed"].sum()),
             "vx_rms_error_mps": float(walks.loc[~walks["failed"], "vx_rms_error_mps"].mean())
             if (~walks["failed"]).any() else np.nan,
@@ -151,6 +172,10 @@ CURVE_SEEDS = (1, 2, 3)
 CURVE_CONDITIONS = ("flat_60s", "push_+y", "push_-y")
 
 
+#: Weight of ``stance_width`` in the ``_sw`` planners: that of the clearance terms, which also stand
+#: for contacts the feet-only planning model cannot see.
+STANCE_WIDTH_WEIGHT = 1000.0
+
 #: Raibert's foot-placement gain: the capture time √(h/g) of the trunk at about 0.28 m (s).
 RAIBERT_GAIN_S = 0.17
 
@@ -162,9 +187,14 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20); after it,
     ``_v2``/``_v3`` weigh the velocity term 2 or 3 times (tracking), ``_it2`` plans two rounds,
     ``_h4`` over 0.4 s, ``_tol8`` frees the feet within 8 cm, ``_raibert`` shifts the feet's home by
-    Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second."""
+    Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second;
+    ``_sw`` adds ``stance_width`` (weight :data:`STANCE_WIDTH_WEIGHT`: the left and right feet kept
+    apart, where the feet-only planning model let them cross and strike each other), and ``_hd3``
+    weighs the heading term 3 times."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
+    sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
+    sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
@@ -179,6 +209,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_v3_h4": dataclasses.replace(tuned, horizon_s=0.4, cost=fp20.with_weight("velocity", 3.0)),
         "tuned_fp20_raibert": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
         "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=fp20),
+        "tuned_fp20_sw": dataclasses.replace(tuned, cost=sw),
+        "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
+        "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }
@@ -201,6 +234,19 @@ def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra:
             "seeds": "tuning seeds (0-99): this table chose the study's planner", **provenance(), **(extra or {})}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path
+
+
+def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFrame:
+    """The committed compute-curve table with the trials of ``new`` (planner, condition, seed)
+    replaced by ``new``'s rows: adding a planner or seeds to the curve runs only those trials (the
+    meta's ``planner_commits`` says which commit last ran each planner)."""
+    path = COMPUTE_TABLE if path is None else Path(path)
+    if not path.is_file():
+        return new
+    old = pd.read_csv(path)
+    key = ["planner", "condition", "seed"]
+    replaced = old.set_index(key).index.isin(new.set_index(key).index)
+    return pd.concat([old[~replaced], new], ignore_index=True)
 
 
 def read_compute_table(path: Path | None = None) -> pd.DataFrame:

@@ -14,6 +14,8 @@ the sample sizes. The tests:
   window) with a bootstrap interval, and Kaplan–Meier medians;
 * :func:`fisher_falls`: falls as k of n, Fisher's exact test, the difference
   of proportions with Newcombe's score interval;
+* :func:`compare_fall_rates`: falls per minute walked, for walks of unequal length (a walk ends
+  at its fall): the Poisson E-test, the difference of rates with a MOVER interval;
 * :func:`one_sample_t`: a sample against a constant;
 * :func:`bootstrap_diff`: a seeded bootstrap interval of any statistic's difference;
 * :func:`holm`: Holm's step-down correction across claims (scipy has none).
@@ -289,6 +291,43 @@ def fisher_falls(k_a: int, n_a: int, k_b: int, n_b: int, *, confidence: float = 
     res = st.fisher_exact([[k_a, n_a - k_a], [k_b, n_b - k_b]])
     return Comparison(diff=d, ci_low=lo, ci_high=hi, p_value=float(res.pvalue), statistic=float(res.statistic),
                       note=f"{fmt_k_of_n(k_a, n_a)} vs {fmt_k_of_n(k_b, n_b)}", **base)
+
+
+def fall_rate(k: int, exposure_min: float, *, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
+    """``(k / exposure, low, high)``: falls per minute walked, with Garwood's exact Poisson interval."""
+    k = check_int("k", k, min_value=0)
+    check_real("exposure_min", exposure_min, min_value=0.0)
+    if exposure_min == 0:
+        return math.nan, math.nan, math.nan
+    alpha = 1.0 - _check_confidence(confidence)
+    low = 0.0 if k == 0 else st.chi2.ppf(alpha / 2, 2 * k) / 2
+    high = st.chi2.ppf(1 - alpha / 2, 2 * k + 2) / 2
+    return k / exposure_min, float(low / exposure_min), float(high / exposure_min)
+
+
+def compare_fall_rates(k_a: int, minutes_a: float, k_b: int, minutes_b: float, *, n_a: int = 0, n_b: int = 0,
+                       confidence: float = CONFIDENCE) -> Comparison:
+    """Falls ``k_a`` in ``minutes_a`` of walking against ``k_b`` in ``minutes_b``: the rate of falls
+    per minute, for trials that end at their fall (so their lengths differ).
+
+    The test is the Poisson E-test (``scipy.stats.poisson_means_test``, two-sided); the difference
+    of rates has the MOVER interval built from the two Garwood intervals (as :func:`fisher_falls`
+    builds Newcombe's from two Wilson intervals). ``n_a`` and ``n_b`` are the walks on each side,
+    kept for the record.
+    """
+    ra, la, ua = fall_rate(k_a, minutes_a, confidence=confidence)
+    rb, lb, ub = fall_rate(k_b, minutes_b, confidence=confidence)
+    base = dict(test_name="Poisson E-test", n_a=n_a, n_b=n_b)
+    note = f"{k_a} falls in {minutes_a:.1f} min vs {k_b} in {minutes_b:.1f} min"
+    if minutes_a == 0 or minutes_b == 0:
+        return Comparison(diff=math.nan, ci_low=math.nan, ci_high=math.nan, p_value=math.nan,
+                          note="no walking on a side", **base)
+    d = ra - rb
+    lo = d - math.sqrt((ra - la) ** 2 + (ub - rb) ** 2)
+    hi = d + math.sqrt((ua - ra) ** 2 + (rb - lb) ** 2)
+    res = st.poisson_means_test(k_a, minutes_a, k_b, minutes_b)
+    return Comparison(diff=d, ci_low=lo, ci_high=hi, p_value=float(res.pvalue), statistic=float(res.statistic),
+                      note=note, **base)
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:

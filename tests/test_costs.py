@@ -17,7 +17,7 @@ N, H = 2, 3
 #: Residual dimension of each term (what RESIDUALS' descriptions promise).
 DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "contact_schedule": 4, "effort": 12, "posture": 12,
         "velocity": 2, "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "shin_clearance": 4,
-        "control": 12, "foot_placement": 8, "yaw_rate": 1}
+        "control": 12, "foot_placement": 8, "yaw_rate": 1, "stance_width": 2}
 
 
 @pytest.fixture(scope="module")
@@ -166,6 +166,21 @@ def test_knee_clearance_grows_as_a_knee_drops(layout):
     ground = 0.05 - go1.FOOT_RADIUS_M
     r = residual("knee_clearance", b)[0, 0]
     np.testing.assert_allclose(r, [0.08 - (0.05 - ground), 0.0, 0.0, 0.0])
+
+
+def test_stance_width_costs_feet_closer_than_the_width_across_the_heading(layout):
+    feet = {"FL": (0.2, 0.06, 0.05), "FR": (0.2, -0.06, 0.05), "RL": (-0.2, 0.13, 0.05), "RR": (-0.2, -0.13, 0.05)}
+    b = make_batch(layout, **{f"foot_pos_{leg}": p for leg, p in feet.items()})
+    np.testing.assert_allclose(residual("stance_width", b)[0, 0], [0.18 - 0.12, 0.0])
+    # The same feet seen by a trunk turned 90° to the left: what was lateral is now along the heading.
+    b = make_batch(layout, trunk_xaxis=(0.0, 1.0, 0.0), **{f"foot_pos_{leg}": p for leg, p in feet.items()})
+    np.testing.assert_allclose(residual("stance_width", b)[0, 0], [0.18, 0.18])
+    # Crossed feet (left of the right) cost more than their width.
+    crossed = {**feet, "FL": (0.2, -0.1, 0.05)}
+    b = make_batch(layout, **{f"foot_pos_{leg}": p for leg, p in crossed.items()})
+    np.testing.assert_allclose(residual("stance_width", b)[0, 0], [0.18 + 0.04, 0.0])
+    with pytest.raises(ValueError, match="stance_width_m"):
+        costs.CostParams(stance_width_m=-0.1)
 
 
 def test_contact_schedule_scores_each_foot_load_against_the_trot(layout):

@@ -96,6 +96,7 @@ def _table(walk_falls, push_falls, n_walks=10, n_pushes=40, met=40):
     rows = []
     for i in range(n_walks):
         rows.append({"planner": "p", "condition": "flat_60s", "seed": 100 + i, "failed": i < walk_falls,
+                     "duration_s": 30.0 if i < walk_falls else 60.0,
                      "mean_vx_mps": 0.49, "met_push_bar": np.nan, "fall_cause": "foreseen" if i < walk_falls else None,
                      "rollouts_per_s": 3200.0, "planning_steps_per_s": 96000.0, "iterations": 1, "n_samples": 32,
                      "vx_rms_error_mps": 0.1, "realtime_factor": 0.8})
@@ -124,6 +125,14 @@ def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
     curve = report.compute_curve(t)
     assert curve["planner"].tolist() == ["small", "big"]
     assert curve["walk_falls"].tolist() == [3, 0] and curve["push_falls"].tolist() == [2, 0]
+    # small: 3 walks of 30 s and 7 of 60 s, 8.5 minutes in all, 3 falls.
+    assert curve["walk_min"].tolist() == [8.5, 10.0]
+    assert curve["falls_per_min"].iloc[0] == pytest.approx(3 / 8.5) and curve["falls_per_min"].iloc[1] == 0
+    assert curve["falls_per_min_low"].iloc[0] < 3 / 8.5 < curve["falls_per_min_high"].iloc[0]
+    c = report.compare_walk_falls(t, "small", "big")
+    assert c.test_name == "Poisson E-test" and c.diff == pytest.approx(3 / 8.5) and (c.n_a, c.n_b) == (10, 10)
+    with pytest.raises(ValueError, match="no flat_60s walks of planner 'none'"):
+        report.compare_walk_falls(t, "small", "none")
     f = report.falls_by_condition(t)
     assert f.loc[(f.planner == "small") & (f.condition == "flat_60s"), "falls_k_of_n"].item() == "3 of 10"
 
@@ -156,3 +165,18 @@ def test_a_missing_reliability_table_names_the_command_that_writes_it(tmp_path, 
     monkeypatch.setattr(results, "results_path", lambda name: tmp_path / f"{name}.csv")
     with pytest.raises(FileNotFoundError, match=r"python -m go1study.reliability bars"):
         results.read_results("mpc_reliability")
+
+
+def test_a_partial_curve_run_replaces_only_its_planners_rows(tmp_path, monkeypatch):
+    path = tmp_path / "mpc_compute.csv"
+    old = pd.concat([_table(1, 0).assign(planner="a"), _table(2, 0).assign(planner="b")])
+    report.write_compute_table(old, path=path, extra={"planners": {"a": {"n": 1}, "b": {"n": 2}}})
+    merged = report.merge_curve_rows(_table(0, 0).assign(planner="b"), path=path)
+    assert merged.groupby("planner")["failed"].sum().to_dict() == {"a": 1, "b": 0}
+    assert len(merged) == len(old)
+    # The meta keeps the other planners' configs and names the commit that ran each planner.
+    monkeypatch.setattr(report, "COMPUTE_TABLE", path)
+    meta = reliability._curve_meta({"b": TINY}, FAST, partial=True)
+    assert set(meta["planners"]) == {"a", "b"} and meta["planners"]["a"] == {"n": 1}
+    assert set(meta["planner_commits"]) == {"a", "b"}
+    assert set(reliability._curve_meta({"b": TINY}, FAST, partial=False)["planners"]) == {"b"}

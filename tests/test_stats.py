@@ -116,6 +116,28 @@ def test_km_median_by_hand():
     assert stats.km_median([math.inf] * 2, censor_at=4.0) == math.inf
 
 
+def test_fall_rate_has_garwoods_exact_interval_by_hand():
+    # No fall in 2 minutes: the upper end is -ln(0.025) / 2 per minute; one fall in 1 minute: the
+    # lower end is -ln(0.975) per minute.
+    assert stats.fall_rate(0, 2.0) == pytest.approx((0.0, 0.0, -math.log(0.025) / 2))
+    rate, low, _ = stats.fall_rate(1, 1.0)
+    assert rate == 1.0 and low == pytest.approx(-math.log(0.975))
+    assert all(math.isnan(x) for x in stats.fall_rate(0, 0.0))
+    with pytest.raises(ValueError, match="exposure_min"):
+        stats.fall_rate(1, -1.0)
+
+
+def test_compare_fall_rates_is_scipys_e_test_with_an_interval_around_the_difference():
+    c = stats.compare_fall_rates(8, 10.0, 1, 10.0, n_a=10, n_b=10)
+    assert c.p_value == pytest.approx(st.poisson_means_test(8, 10.0, 1, 10.0).pvalue)
+    assert c.p_value < 0.05 and c.diff == pytest.approx(0.7) and c.ci_low < 0.7 < c.ci_high
+    assert c.ci_low > 0  # a clear difference: the interval excludes zero
+    same = stats.compare_fall_rates(3, 10.0, 6, 20.0)
+    assert same.diff == pytest.approx(0.0) and same.p_value > 0.9 and same.ci_low < 0 < same.ci_high
+    assert (c.n_a, c.n_b) == (10, 10)
+    assert math.isnan(stats.compare_fall_rates(1, 0.0, 1, 1.0).p_value)
+
+
 def test_fisher_falls_matches_hand_worked_case():
     # 0 of 10 against 5 of 10: each extreme table has probability C(10,5)/C(20,5) = 252/15504.
     out = stats.fisher_falls(0, 10, 5, 10)

@@ -42,11 +42,16 @@ EVAL_SEEDS = seeds.evaluation_seeds()
 CURVE_SEEDS = fastmode.pick((1, 2, 3), (1,))
 #: The compute curve's trials: 60 s flat walks and the lateral pushes.
 CURVE_CONDITIONS = fastmode.pick(("flat_60s", "push_+y", "push_-y"), ("flat_60s", "push_+y"))
+#: Pairs of curve planners whose flat-walk fall rates are put to a test (falls per minute walked).
+RATE_PAIRS = fastmode.pick((("tuned_fp20_sw", "tuned_fp20"), ("tuned_fp20_sw_v3_hd3_ramp1", "tuned_fp20"),
+                            ("tuned_fp20", "tuned")), (("tuned_fp20", "tuned"),))
 #: Video frame rate and size in pixels (width, height).
 VIDEO_FPS = fastmode.pick(25, 5)
 VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
 
 # %%
+import dataclasses
+
 import matplotlib.pyplot as plt
 import mediapy as media
 import numpy as np
@@ -207,6 +212,21 @@ curve_trials[curve_trials["condition"] == "flat_60s"].groupby("planner", sort=Fa
 ).round(3)
 
 # %% [markdown]
+# A walk ends at its fall, so the time walked differs between planners, and some planners of the
+# curve walked more tuning seeds than the curve's three: the fair measure is **falls per minute
+# walked**, with Garwood's exact interval, and two planners are compared with the Poisson E-test
+# (`stats.compare_fall_rates`):
+
+# %%
+curve[["planner", "walks", "walk_falls", "walk_min", "falls_per_min", "falls_per_min_low",
+       "falls_per_min_high"]].round(3)
+
+# %%
+pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(curve_trials, a, b))}
+              for a, b in RATE_PAIRS])[["a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b",
+                                        "note"]].round(3)
+
+# %% [markdown]
 # What the sweep says, read from the tables above:
 #
 # * **Compute alone does not make the walker reliable.** More rounds per replan move the falls of
@@ -229,6 +249,16 @@ curve_trials[curve_trials["condition"] == "flat_60s"].groupby("planner", sort=Fa
 #   long walk, and three tuning seeds are too few to choose between them: they are the next
 #   candidates for the evaluation seeds, not the study's planner yet. A first-second ramp of the
 #   velocity goal (`_ramp1`) removes the start-up fall of seed 3 and nothing else.
+# * **Three seeds rank nothing.** The study's planner (`tuned_fp20`) and `_sw`, which adds
+#   `stance_width` (the left and right feet kept 18 cm apart: in the falls of `tuned_fp20` on the
+#   evaluation seeds the two hind or the two front feet struck each other), each walked 19 tuning
+#   seeds. `_sw` ends the feet's strikes and looked better on seeds 1–6 (2 falls against 4), yet
+#   over the 19 seeds it fell in 10 walks against 7: no better (the E-test above). The study's
+#   planner falls about once per two minutes walked, 0.47 per minute [0.19, 0.98]; the bar of no
+#   fall in ten 60 s walks needs a rate several times lower. `_sw_v3_hd3_ramp1` (velocity and
+#   heading weighed 3 times, a 1 s ramp) and the same over 0.4 s (`_h4`) walked 6 tuning seeds
+#   each: they track the command better, and their fall rates' intervals overlap the study
+#   planner's. None of these changes is the study's planner.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
@@ -275,8 +305,6 @@ report.bars(study_trials, "study", TRIALS)
 #    rounds of 16 refine around the winner. Compare falls and tracking below.
 
 # %% tags=["solution"]
-import dataclasses
-
 mine = reliability.recorded_trial(planner.study(), "flat_60s", FALL_SEED, TRIALS, stop_on_failure=True)
 # The same seconds of both walks: the five before tuned()'s fall (or the shorter walk's end).
 t_end = min(fall.trajectory.frame["t"].iloc[-1], mine.trajectory.frame["t"].iloc[-1])

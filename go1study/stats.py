@@ -272,6 +272,28 @@ def proportion_ci(k: int, n: int, *, confidence: float = CONFIDENCE) -> tuple[fl
     return k / n, float(ci.low), float(ci.high)
 
 
+def _mover(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
+    """``(a − b, low, high)`` from two ``(estimate, low, high)`` intervals: the MOVER (Newcombe's
+    hybrid) interval of a difference, which keeps each side's own asymmetric interval."""
+    (ea, la, ua), (eb, lb, ub) = a, b
+    d = ea - eb
+    return d, d - math.sqrt((ea - la) ** 2 + (ub - eb) ** 2), d + math.sqrt((ua - ea) ** 2 + (eb - lb) ** 2)
+
+
+def _difference(test_name: str, a: tuple, b: tuple, *, n_a: int, n_b: int, missing: str, test: Callable,
+                note: str) -> Comparison:
+    """The :class:`Comparison` of two estimates with their intervals: the MOVER interval of the
+    difference and ``test()``'s p-value and statistic (NaN, with ``missing`` as the note, when a
+    side has no data)."""
+    if missing:
+        return Comparison(test_name=test_name, diff=math.nan, ci_low=math.nan, ci_high=math.nan, p_value=math.nan,
+                          n_a=n_a, n_b=n_b, note=missing)
+    d, lo, hi = _mover(a, b)
+    res = test()
+    return Comparison(test_name=test_name, diff=d, ci_low=lo, ci_high=hi, p_value=float(res.pvalue),
+                      statistic=float(res.statistic), n_a=n_a, n_b=n_b, note=note)
+
+
 def fisher_falls(k_a: int, n_a: int, k_b: int, n_b: int, *, confidence: float = CONFIDENCE) -> Comparison:
     """Falls ``k_a`` of ``n_a`` against ``k_b`` of ``n_b``: Fisher's exact test (two-sided).
 
@@ -281,16 +303,10 @@ def fisher_falls(k_a: int, n_a: int, k_b: int, n_b: int, *, confidence: float = 
     """
     pa, la, ua = proportion_ci(k_a, n_a, confidence=confidence)
     pb, lb, ub = proportion_ci(k_b, n_b, confidence=confidence)
-    base = dict(test_name="Fisher exact", n_a=n_a, n_b=n_b)
-    if n_a == 0 or n_b == 0:
-        return Comparison(diff=math.nan, ci_low=math.nan, ci_high=math.nan, p_value=math.nan,
-                          note="no trials on a side", **base)
-    d = pa - pb
-    lo = d - math.sqrt((pa - la) ** 2 + (ub - pb) ** 2)
-    hi = d + math.sqrt((ua - pa) ** 2 + (pb - lb) ** 2)
-    res = st.fisher_exact([[k_a, n_a - k_a], [k_b, n_b - k_b]])
-    return Comparison(diff=d, ci_low=lo, ci_high=hi, p_value=float(res.pvalue), statistic=float(res.statistic),
-                      note=f"{fmt_k_of_n(k_a, n_a)} vs {fmt_k_of_n(k_b, n_b)}", **base)
+    return _difference("Fisher exact", (pa, la, ua), (pb, lb, ub), n_a=n_a, n_b=n_b,
+                       missing="no trials on a side" if n_a == 0 or n_b == 0 else "",
+                       test=lambda: st.fisher_exact([[k_a, n_a - k_a], [k_b, n_b - k_b]]),
+                       note=f"{fmt_k_of_n(k_a, n_a)} vs {fmt_k_of_n(k_b, n_b)}")
 
 
 def fall_rate(k: int, exposure_min: float, *, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
@@ -317,17 +333,10 @@ def compare_fall_rates(k_a: int, minutes_a: float, k_b: int, minutes_b: float, *
     """
     ra, la, ua = fall_rate(k_a, minutes_a, confidence=confidence)
     rb, lb, ub = fall_rate(k_b, minutes_b, confidence=confidence)
-    base = dict(test_name="Poisson E-test", n_a=n_a, n_b=n_b)
-    note = f"{k_a} falls in {minutes_a:.1f} min vs {k_b} in {minutes_b:.1f} min"
-    if minutes_a == 0 or minutes_b == 0:
-        return Comparison(diff=math.nan, ci_low=math.nan, ci_high=math.nan, p_value=math.nan,
-                          note="no walking on a side", **base)
-    d = ra - rb
-    lo = d - math.sqrt((ra - la) ** 2 + (ub - rb) ** 2)
-    hi = d + math.sqrt((ua - ra) ** 2 + (rb - lb) ** 2)
-    res = st.poisson_means_test(k_a, minutes_a, k_b, minutes_b)
-    return Comparison(diff=d, ci_low=lo, ci_high=hi, p_value=float(res.pvalue), statistic=float(res.statistic),
-                      note=note, **base)
+    return _difference("Poisson E-test", (ra, la, ua), (rb, lb, ub), n_a=n_a, n_b=n_b,
+                       missing="no walking on a side" if minutes_a == 0 or minutes_b == 0 else "",
+                       test=lambda: st.poisson_means_test(k_a, minutes_a, k_b, minutes_b),
+                       note=f"{k_a} falls in {minutes_a:.1f} min vs {k_b} in {minutes_b:.1f} min")
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:

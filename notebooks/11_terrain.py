@@ -222,18 +222,18 @@ plt.show()
 grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline="RL (tuned)", mpc="MPC")
 
 # %% [markdown]
-# **What the full run showed** (evaluation seeds 100–109; `ppo_randomized` and `ppo_randomized_s1`
-# are training seeds 0 and 1 of `rl.randomized()`, their final weights): the randomized policies
-# fell in **none** of their 20 slippery and 20 uneven walks. The study's three `tuned` policies
+# **What the full run showed** (evaluation seeds 100–109; `ppo_randomized`, `_s1` and `_s2` are
+# training seeds 0, 1 and 2 of `rl.randomized()`, their final weights): the randomized policies
+# fell in **none** of their 30 slippery and 30 uneven walks. The study's three `tuned` policies
 # fell in 9 of 30 slippery walks (all 9 by training seed 1) and 11 of 30 uneven ones (4, 5 and 2
 # by seeds 0, 1, 2); the MPC, which plans with the ground's own friction and heightfield, fell in
-# 1 of 10 and 6 of 10. On uneven ground the randomized recipe's 0 of 20 is fewer falls than the
-# MPC's 6 of 10 (Fisher p = 0.0004) and the tuned recipe's 11 of 30 (p = 0.002); on the slippery
-# floor it is fewer than the tuned recipe's (p = 0.007) and no different from the MPC's (p = 0.33).
-# Seed 1 is slower on uneven ground (7.5 m in 20 s against seed 0's 9.3 m). So the paper's
-# proposal holds here: with domain randomization the policy **falls less than both the study's RL
-# recipe and the MPC on uneven ground**, with each of its training seeds. On flat ground the two
-# seeds differ: seed 1 holds all 40 of the 150 N pushes, seed 0 falls in 17 (notebook 03's table).
+# 1 of 10 and 6 of 10. On uneven ground the randomized recipe's 0 of 30 is fewer falls than the
+# MPC's 6 of 10 (Fisher p = 0.0001) and the tuned recipe's 11 of 30 (p = 0.0003); on the slippery
+# floor it is fewer than the tuned recipe's (p = 0.002) and not shown to differ from the MPC's
+# (p = 0.25). Seed 1 is slower on uneven ground (7.5 m in 20 s, against 9.3 and 10.2 m). So the
+# paper's proposal holds here: with domain randomization the policy **falls less than both the
+# study's RL recipe and the MPC on uneven ground**, with every one of its training seeds. On flat
+# ground its seeds differ under the 150 N pushes: 17, 0 and 6 of 40 fall (notebook 03's table).
 
 # %% [markdown]
 # ## Try it

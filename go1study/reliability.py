@@ -400,25 +400,11 @@ def _json_default(x):
 # ----------------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------------
-def _curve_meta(planners: dict, cfg: ReliabilityConfig, partial: bool) -> dict:
-    """The compute table's meta for a run of ``planners``: their configs and, for every planner in
-    the table, the commit that ran its trials (a partial run keeps the other planners' entries)."""
-    from go1study.experiments.results import git_state
-    from go1study.reliability_report import COMPUTE_TABLE
-
-    meta_path = COMPUTE_TABLE.with_suffix(".meta.json")
-    old = json.loads(meta_path.read_text()) if partial and meta_path.is_file() else {}
-    configs = {**old.get("planners", {}), **{n: config_to_dict(c) for n, c in planners.items()}}
-    commits = old.get("planner_commits") or {n: old.get("git_commit") for n in old.get("planners", {})}
-    commits.update({n: git_state().get("git_commit") for n in planners})
-    return {"trials": config_to_dict(cfg), "planners": configs, "planner_commits": commits}
-
-
 def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
     from go1study.reliability_report import bars, compute_curve, curve_planners, falls_by_condition, CURVE_SEEDS, \
-        CURVE_CONDITIONS, merge_curve_rows, write_compute_table
+        CURVE_CONDITIONS, curve_meta, merge_curve_rows, write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
     p.add_argument("what", choices=("bars", "curve"),
@@ -447,7 +433,7 @@ def main(argv=None) -> None:
         curve_seeds = CURVE_SEEDS if args.seeds is None else seedlib.tuning_seeds(args.seeds + 1)[1:]
         table = sweep(planners, conditions, curve_seeds, cfg=cfg, cached_only=args.cached_only)
         partial = len(names) < len(every) or tuple(curve_seeds) != tuple(CURVE_SEEDS)
-        extra = _curve_meta(planners, cfg, partial)
+        extra = curve_meta(planners, cfg, partial)
         if partial:
             table = merge_curve_rows(table)
         path = write_compute_table(table, extra=extra)

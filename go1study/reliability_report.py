@@ -16,7 +16,7 @@ import pandas as pd
 from go1study import falls, fastmode, runner, stats
 from go1study import model as go1
 from go1study import planner as plannerlib
-from go1study.io import atomic_write_text
+from go1study.io import atomic_write_text, config_to_dict
 from go1study.paths import DATA_DIR
 from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
 
@@ -234,6 +234,19 @@ def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra:
             "seeds": "tuning seeds (0-99): this table chose the study's planner", **provenance(), **(extra or {})}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path
+
+
+def curve_meta(planners: dict, cfg: ReliabilityConfig, partial: bool) -> dict:
+    """The compute table's meta for a run of ``planners``: their configs and, for every planner in
+    the table, the commit that ran its trials (a partial run keeps the other planners' entries)."""
+    from go1study.experiments.results import git_state
+
+    meta_path = COMPUTE_TABLE.with_suffix(".meta.json")
+    old = json.loads(meta_path.read_text()) if partial and meta_path.is_file() else {}
+    configs = {**old.get("planners", {}), **{n: config_to_dict(c) for n, c in planners.items()}}
+    commits = old.get("planner_commits") or {n: old.get("git_commit") for n in old.get("planners", {})}
+    commits.update({n: git_state().get("git_commit") for n in planners})
+    return {"trials": config_to_dict(cfg), "planners": configs, "planner_commits": commits}
 
 
 def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFrame:

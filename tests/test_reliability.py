@@ -176,7 +176,7 @@ def test_a_partial_curve_run_replaces_only_its_planners_rows(tmp_path, monkeypat
     assert len(merged) == len(old)
     # The meta keeps the other planners' configs and names the commit that ran each planner.
     monkeypatch.setattr(report, "COMPUTE_TABLE", path)
-    meta = reliability._curve_meta({"b": TINY}, FAST, partial=True)
+    meta = report.curve_meta({"b": TINY}, FAST, partial=True)
     assert set(meta["planners"]) == {"a", "b"} and meta["planners"]["a"] == {"n": 1}
     assert set(meta["planner_commits"]) == {"a", "b"}
-    assert set(reliability._curve_meta({"b": TINY}, FAST, partial=False)["planners"]) == {"b"}
+    assert set(report.curve_meta({"b": TINY}, FAST, partial=False)["planners"]) == {"b"}

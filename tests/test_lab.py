@@ -247,6 +247,11 @@ def test_a_notebook_opens_in_jupyterlab_in_chromium(lab, tmp_path):
                                    timeout=60_000)
             shown = page.locator(".jp-NotebookPanel .jp-Cell").count()
             title = page.locator(".jp-NotebookPanel .jp-MarkdownOutput h1").first.inner_text(timeout=60_000)
+            # The toolbar says "No Kernel" until the session has picked one: wait for the pick, then read it.
+            page.wait_for_function("(() => { const e = document.querySelector("
+                                   "'.jp-NotebookPanel .jp-Toolbar-kernelName');"
+                                   " return e && e.innerText.trim() && e.innerText.trim() !== 'No Kernel'; })()",
+                                   timeout=60_000)
             kernel = page.locator(".jp-NotebookPanel .jp-Toolbar-kernelName").first.inner_text(timeout=60_000)
             page.screenshot(path=str(tmp_path / "lab.png"))
         finally:

@@ -51,15 +51,18 @@ from go1study import configdoc, metrics
 
 sns.set_theme(style="whitegrid")
 pd.set_option("display.max_colwidth", 90)
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
 PAPER = experiments.PAPER
 
 # %% [markdown]
 # ## The two controllers and the trial
 #
-# A controller is named by a serializable `ControllerSpec`: `experiments.ppo()` loads the shipped
-# policy from `data/policies/ppo_tuned`, `experiments.mpc(planner)` runs predictive sampling with
-# the planner settings below. Every trial is cached under a hash of the spec, the scenario and the
+# A controller is named by a serializable `ControllerSpec`: `experiments.ppo(folder)` loads a shipped
+# policy, `experiments.mpc(planner)` runs predictive sampling with the planner settings below.
+# `experiments.study_controllers` gives the RL side as the three shipped policies of the study's
+# recipe (`rl.tuned()` trained with seeds 0, 1 and 2, `data/policies/ppo_tuned`, `ppo_tuned_s1`,
+# `ppo_tuned_s2`), all labelled RL: a trained policy is one draw of its recipe, so every table pools
+# the three and says which row came from which (`policy_seed`). Every trial is cached under a hash of the spec, the scenario and the
 # source of the simulating code, so rerunning this notebook only re-plots.
 
 # %%
@@ -82,7 +85,7 @@ trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
                            summarize=functools.partial(experiments.walk_summary, after_s=CONFIG.warmup_s))
 path = experiments.write_results("standardized_task", trials, config=CONFIG, controllers=CONTROLLERS)
 print(f"wrote {len(trials)} trials to {path}")
-trials[["controller", "seed", "failed", "mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m",
+trials[["controller", "policy_seed", "seed", "failed", "mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m",
         "cot_paper", "realtime_factor"]].round(4)
 
 # %% [markdown]
@@ -99,6 +102,13 @@ summary = experiments.summary_table(trials, metrics_cols)
 summary["failed trials"] = trials.groupby("controller")["failed"].sum()
 summary["paper vy_variance"] = [PAPER["vy_variance"].get(c, np.nan) for c in summary.index]
 summary
+
+# %% [markdown]
+# The RL row pools the three trained policies; per policy (training seed), the spread between
+# draws of the recipe:
+
+# %%
+experiments.per_policy_table(trials, ["mean_vx_mps", "vy_variance", "yaw_drift_deg", "final_y_m"])
 
 # %% [markdown]
 # ## Velocities over time
@@ -160,12 +170,15 @@ pd.DataFrame(gait_rows).groupby("controller", sort=False).mean(numeric_only=True
 # %% [markdown]
 # ## Videos
 #
-# The first seed of each controller, from the end of the start-up, replayed offscreen at the video
+# The first seed of each controller (for RL, the policy of training seed 0), from the end of the start-up, replayed offscreen at the video
 # rate (software rendering: about 0.3 s per frame).
 
 # %%
 width, height = VIDEO.size
-first = {traj.meta["label"]: traj for traj in trajectories if traj.meta["seed"] == CONFIG.seeds[0]}
+first = {}
+for traj in trajectories:
+    if traj.meta["seed"] == CONFIG.seeds[0]:
+        first.setdefault(traj.meta["label"], traj)
 start_s = min(CONFIG.warmup_s, CONFIG.duration_s - VIDEO.duration_s)
 videos = {label: experiments.video(traj, fps=VIDEO.fps, width=width, height=height, start_s=start_s,
                                    duration_s=VIDEO.duration_s)

@@ -51,7 +51,7 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 sns.set_theme(style="whitegrid")
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
 PAPER = experiments.PAPER
 DIRECTIONS = CONFIG.directions
 
@@ -71,7 +71,7 @@ print("wrote", {axis: str(path) for axis, path in study.paths.items()})
 study.scenarios
 
 # %%
-trials[["controller", "direction", "seed", "push_start_s", "position_deviation_m", "velocity_overshoot_mps",
+trials[["controller", "policy_seed", "direction", "seed", "push_start_s", "position_deviation_m", "velocity_overshoot_mps",
         "settling_time_s", "vx_back_to_command_s", "failed_after_push", "meets_push_bar"]].round(3)
 
 # %% [markdown]
@@ -99,11 +99,21 @@ display(Markdown(experiments.push_definitions().replace("``", "`") + "\n\n" +
 # within 2 s of the push's end (`vx_back_to_command_s`), the bar the controllers were built to.
 
 # %%
-labels = [c.label for c in CONTROLLERS]
+labels = experiments.labels(CONTROLLERS)
 summary = experiments.push_table(trials, DIRECTIONS, labels)
 summary["paper deviation"] = [PAPER["push_+x_deviation"].get(c, np.nan) if d == "+x" else np.nan
                               for d, c in summary.index]
 summary
+
+# %% [markdown]
+# The RL rows pool the three trained policies (training seeds 0, 1 and 2 of `rl.tuned()`); per
+# policy:
+
+# %%
+per_policy = experiments.per_policy_table(trials, ["position_deviation_m", "settling_time_s"], by=["direction"])
+per_policy["falls after the push"] = trials[trials["policy_seed"].notna()].groupby(
+    ["direction", "controller", trials["policy_seed"].dropna().astype(int)])["failed_after_push"].sum()
+per_policy
 
 # %% [markdown]
 # The paper compares the controllers as differences: RL settles about 0.25 s sooner than MPC after
@@ -138,7 +148,8 @@ plt.show()
 # %% [markdown]
 # ## Videos
 #
-# The first seed's push along each direction for each controller, from half a second before the push
+# The first seed's push along each direction for each controller (for RL, the policy of training
+# seed 0), from half a second before the push
 # (the red arrow is the push).
 
 # %%

@@ -57,7 +57,7 @@ import seaborn as sns
 from go1study import survival
 
 sns.set_theme(style="whitegrid")
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
 PAPER_MAX = experiments.PAPER["max_push_n"]
 DIRECTIONS = CONFIG.directions
 
@@ -82,7 +82,7 @@ DIRECTIONS = CONFIG.directions
 # outside the grid is reported as such, not extrapolated.
 
 # %%
-curve = experiments.max_push_curve({spec.label: spec for spec in CONTROLLERS}, CURVE)
+curve = experiments.max_push_curve(experiments.by_policy(CONTROLLERS), CURVE)
 print("wrote", experiments.write_results("max_push_curve", curve, config=CURVE, controllers=CONTROLLERS))
 curve.groupby(["controller", "direction"])[["survived", "fell", "skidded"]].sum()
 
@@ -96,7 +96,7 @@ curves[["controller", "direction", "n_seeds", "n_forces", "n_survived", "n_fell"
         "separated", "paper_n"]]
 
 # %%
-labels = [c.label for c in CONTROLLERS]
+labels = experiments.labels(CONTROLLERS)
 fig = survival.plot_survival_curves(curve, curves, paper=PAPER_MAX, palette=experiments.palette(labels))
 plt.show()
 
@@ -184,13 +184,14 @@ violations
 # %% [markdown]
 # ## Video: the smallest failing push
 #
-# For each controller, the first seed's smallest failing probe along the first direction that has
+# For each controller (for RL, the policy of training seed 0), the first seed's smallest failing probe along the first direction that has
 # one: from 0.3 s before the push to 1.5 s after it. The trial comes from the cache.
 
 # %%
 videos = {}
-for spec in CONTROLLERS:
+for spec in experiments.one_per_label(CONTROLLERS):
     rows = results[(results["controller"] == spec.label) & (results["seed"] == CONFIG.seeds[0])
+                   & (results["policy_seed"].isna() if spec.policy_seed is None else results["policy_seed"] == spec.policy_seed)
                    & results["min_failed_force_n"].notna()]
     if rows.empty:
         continue
@@ -254,7 +255,7 @@ found[[c for c in found.columns if c in ("variant", "controller", "direction", "
 
 # %% tags=["solution"]
 loose = dataclasses.replace(CURVE, rule=dataclasses.replace(CURVE.rule, band_mps=0.3))
-loose_curve = experiments.max_push_curve({spec.label: spec for spec in CONTROLLERS}, loose)
+loose_curve = experiments.max_push_curve(experiments.by_policy(CONTROLLERS), loose)
 loose_curves = survival.survival_curves(loose_curve, n_resamples=CURVE_RESAMPLES)
 both = curves[["controller", "direction", "n_skidded", "f50_n"]].merge(
     loose_curves[["controller", "direction", "n_skidded", "f50_n"]], on=["controller", "direction"],

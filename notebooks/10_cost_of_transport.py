@@ -45,7 +45,7 @@ import seaborn as sns
 from go1study import metrics
 
 sns.set_theme(style="whitegrid")
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
 PAPER_COT = experiments.PAPER["cot"]
 
 # %% [markdown]
@@ -79,7 +79,7 @@ trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
 path = experiments.write_results("cost_of_transport", trials, config=CONFIG, controllers=CONTROLLERS,
                                  extra={"paper_mass_kg": metrics.PAPER_MASS_KG, "gravity": metrics.GRAVITY})
 print(f"wrote {len(trials)} trials to {path}; model mass {trials['model_mass_kg'].iloc[0]:.2f} kg")
-trials[["controller", "seed", "failed", "distance_m", "mean_vx_mps", "mean_positive_power_w",
+trials[["controller", "policy_seed", "seed", "failed", "distance_m", "mean_vx_mps", "mean_positive_power_w",
         "cot_paper", "cot_model_mass", "cot_abs"]].round(3)
 
 # %% [markdown]
@@ -93,6 +93,12 @@ variants = ["cot_paper", "cot_model_mass", "cot_abs"]
 summary = experiments.summary_table(trials, ["distance_m", "mean_positive_power_w", *variants])
 summary["paper cot_paper"] = [PAPER_COT.get(c, np.nan) for c in summary.index]
 summary
+
+# %% [markdown]
+# The RL row pools the three trained policies of the recipe; per policy (training seed):
+
+# %%
+experiments.per_policy_table(trials, ["distance_m", "mean_positive_power_w", "cot_paper"])
 
 # %%
 long = trials.melt(id_vars=["controller", "seed"], value_vars=variants, var_name="variant", value_name="cot")
@@ -118,17 +124,17 @@ plt.show()
 
 # %%
 energy = pd.concat([metrics.cumulative_energy(traj.frame).assign(controller=traj.meta["label"],
-                                                                      seed=traj.meta["seed"])
-                    for traj in trajectories], ignore_index=True)
+                                                                      seed=traj.meta["seed"], trial=i)
+                    for i, traj in enumerate(trajectories)], ignore_index=True)
 fig, ax = plt.subplots(figsize=(8, 4.5))
-sns.lineplot(data=energy, x="distance_m", y="energy_j", hue="controller", units="seed", estimator=None,
+sns.lineplot(data=energy, x="distance_m", y="energy_j", hue="controller", units="trial", estimator=None,
              palette=colours, ax=ax)
 d = np.linspace(0, energy["distance_m"].max(), 10)
 for ctrl, value in PAPER_COT.items():
     ax.plot(d, value * metrics.PAPER_MASS_KG * metrics.GRAVITY * d, color=colours.get(ctrl, "k"), linestyle="--",
             label=f"paper {ctrl}: CoT {value}")
 ax.set(xlabel="distance from the start (m)", ylabel="positive actuator energy (J)",
-       title="Energy spent against distance walked (one line per seed)")
+       title="Energy spent against distance walked (one line per trial: seed, and for RL each trained policy)")
 ax.legend(fontsize="small")
 plt.show()
 

@@ -62,7 +62,7 @@ import seaborn as sns
 from go1study import render
 
 sns.set_theme(style="whitegrid")
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
 WALK = CONFIG.walk
 width, height = VIDEO.size
 
@@ -97,7 +97,7 @@ trials = experiments.sweep(CONTROLLERS, scenarios, keep=trajectories,
                            summarize=functools.partial(experiments.walk_summary, after_s=WALK.warmup_s))
 path = experiments.write_results("terrain", trials, config=CONFIG, controllers=CONTROLLERS, extra={"scenes": SCENES})
 print(f"wrote {len(trials)} trials to {path}")
-trials[["controller", "scene", "seed", "failed", "failure_time_s", "distance_m", "mean_vx_mps", "vy_variance",
+trials[["controller", "policy_seed", "scene", "seed", "failed", "failure_time_s", "distance_m", "mean_vx_mps", "vy_variance",
         "yaw_drift_deg"]].round(3)
 
 # %% [markdown]
@@ -108,7 +108,7 @@ trials[["controller", "scene", "seed", "failed", "failure_time_s", "distance_m",
 # shorter distance on slippery than on flat, even shorter on uneven, and more x/y fluctuation.
 
 # %%
-labels = [c.label for c in CONTROLLERS]
+labels = experiments.labels(CONTROLLERS)
 summary = experiments.summary_table(trials, ["distance_m", "mean_vx_mps", "vy_variance", "yaw_drift_deg"],
                                     by=["scene", "controller"], order={"scene": list(SCENES), "controller": labels})
 summary["failures"] = trials.groupby(["scene", "controller"])["failed"].sum()
@@ -116,6 +116,15 @@ summary["paper (RL only)"] = [{"flat": "reference", "slippery": "shorter distanc
                                "uneven": "even shorter, x/y fluctuate"}[s] if c == "RL" else "not tested"
                               for s, c in summary.index]
 summary
+
+# %% [markdown]
+# The RL rows pool the three trained policies of the study's recipe; per policy (training seed):
+
+# %%
+per_policy = experiments.per_policy_table(trials, ["distance_m", "mean_vx_mps", "vy_variance"], by=["scene"])
+per_policy["failures"] = trials[trials["policy_seed"].notna()].groupby(
+    ["scene", "controller", trials["policy_seed"].dropna().astype(int)])["failed"].sum()
+per_policy
 
 # %%
 colours = experiments.palette(labels)
@@ -153,14 +162,16 @@ plt.show()
 # %% [markdown]
 # ## Videos on the uneven terrain
 #
-# The first seed of each controller, from the end of the start-up.
+# The first seed of each controller (for RL, the policy of training seed 0), from the end of the start-up.
 
 # %%
 start_s = min(WALK.warmup_s, WALK.duration_s - VIDEO.duration_s)
-videos = {traj.meta["label"]: experiments.video(traj, fps=VIDEO.fps, width=width, height=height, start_s=start_s,
-                                                duration_s=VIDEO.duration_s)
-          for traj in trajectories if traj.meta["scenario"]["scene"]["name"] == "uneven"
-          and traj.meta["seed"] == WALK.seeds[0]}
+first = {}
+for traj in trajectories:
+    if traj.meta["scenario"]["scene"]["name"] == "uneven" and traj.meta["seed"] == WALK.seeds[0]:
+        first.setdefault(traj.meta["label"], traj)
+videos = {label: experiments.video(traj, fps=VIDEO.fps, width=width, height=height, start_s=start_s,
+                                   duration_s=VIDEO.duration_s) for label, traj in first.items()}
 media.show_videos(videos, fps=VIDEO.fps)
 
 # %% [markdown]

@@ -52,8 +52,8 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 sns.set_theme(style="whitegrid")
-CONTROLLERS = [experiments.ppo(), experiments.mpc(MPC_PLANNER)]
-labels = [c.label for c in CONTROLLERS]
+CONTROLLERS = experiments.study_controllers(MPC_PLANNER)
+labels = experiments.labels(CONTROLLERS)
 colours = experiments.palette(labels)
 WALK = CONFIG.usage_walk
 
@@ -72,16 +72,18 @@ display(Markdown(experiments.recovery_definitions().replace("``", "`") +
 
 # %%
 rows, falls = [], {}
+shown = experiments.one_per_label(CONTROLLERS)  # plotted and filmed: for RL, the policy of training seed 0
 for spec in CONTROLLERS:
     for seed in CONFIG.seeds:
         sc, traj = experiments.first_failing_push(spec, CONFIG.fall_direction, CONFIG.fall_forces_n, seed=seed,
                                                   **CONFIG.fall.timing())
         rows.append({**experiments.trial_row(spec, sc, traj), **experiments.recovery_summary(traj)})
-        falls[(spec.label, seed)] = traj
+        if spec in shown:
+            falls[(spec.label, seed)] = traj
 recovery = pd.DataFrame(rows)
 path = experiments.write_results("failure_recovery", recovery, config=CONFIG, controllers=CONTROLLERS)
 print(f"wrote {len(recovery)} trials to {path}")
-recovery[["controller", "seed", "force_n", "fell", "fall_time_s", "failure_reason", "back_on_feet_s",
+recovery[["controller", "policy_seed", "seed", "force_n", "fell", "fall_time_s", "failure_reason", "back_on_feet_s",
           "time_to_stand_s", "final_vx_mps", "final_trunk_height_m", "resumed_walking"]].round(3)
 
 # %% [markdown]
@@ -98,8 +100,8 @@ pd.DataFrame({
 }).reindex(labels)
 
 # %% [markdown]
-# The trunk's height and forward velocity through the fall (one line per seed; the red band is the
-# push).
+# The trunk's height and forward velocity through the fall (one line per seed, for RL the policy of
+# training seed 0; the red band is the push).
 
 # %%
 fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
@@ -122,7 +124,7 @@ plt.show()
 # %% [markdown]
 # ## Videos of the falls
 #
-# The first seed of each controller, from 0.3 s before the push.
+# The first seed of each controller (for RL, the policy of training seed 0), from 0.3 s before the push.
 
 # %%
 videos = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -226,7 +227,53 @@ def test_study_planner_is_the_study_preset_in_full_mode_and_small_in_fast_mode(m
     fast = ex.study_planner()
     assert fast == planner.fast() == planner.PRESETS["fast"]()
     assert fast.n_samples < planner.tuned().n_samples and fast.horizon_s < planner.tuned().horizon_s
-    assert [s.label for s in ex.study_controllers()] == ["RL", "MPC"]
+    specs = ex.study_controllers()
+    assert [(s.label, s.policy_seed) for s in specs] == [("RL", 0), ("RL", 1), ("RL", 2), ("MPC", None)]
+    assert specs[-1].planner == planner.fast()
+
+
+def test_study_policies_are_the_three_shipped_draws_of_the_tuned_recipe():
+    specs = ex.study_policies()
+    assert [Path(s.policy_dir).name for s in specs] == ["ppo_tuned", "ppo_tuned_s1", "ppo_tuned_s2"]
+    assert len({s.cache_key()["policy"] for s in specs}) == 3  # three different weight files
+    # The default policy and the study's seed 0 are the same trials (same cache key).
+    assert specs[0].cache_key() == ex.ppo().cache_key()
+
+
+def test_policy_folder_names_the_missing_recipe_and_how_to_train_it():
+    with pytest.raises(FileNotFoundError, match=r"recipe='tuned', seed=7.*--preset tuned --seed 7"):
+        ex.policy_folder("tuned", 7)
+    with pytest.raises(ValueError, match="seed"):
+        ex.policy_folder("tuned", -1)
+
+
+def test_labels_one_per_label_and_by_policy_keep_policies_apart():
+    specs = [*ex.study_policies(), ex.mpc(planner.fast()), ex.stand()]
+    assert ex.labels(specs) == ["RL", "MPC", "stand"]
+    assert [(s.label, s.policy_seed) for s in ex.one_per_label(specs)] == [("RL", 0), ("MPC", None), ("stand", None)]
+    keyed = ex.by_policy(specs)
+    assert list(keyed) == [("RL", 0), ("RL", 1), ("RL", 2), "MPC", "stand"]
+    assert keyed[("RL", 1)] is specs[1]
+    with pytest.raises(ValueError, match="two controllers have the key"):
+        ex.by_policy([ex.ppo(), ex.ppo()])
+
+
+def test_per_policy_table_splits_the_rl_rows_by_training_seed():
+    trials = pd.DataFrame({"controller": ["RL"] * 4 + ["MPC"] * 2, "policy_seed": [0, 0, 1, 1, None, None],
+                           "x": [1.0, 3.0, 10.0, 14.0, 100.0, 200.0]})
+    table = ex.per_policy_table(trials, ["x"])
+    assert list(table.index) == [("RL", 0), ("RL", 1)]
+    assert table.loc[("RL", 1), "x"].startswith("12 ± 2.83 (n=2")
+    with pytest.raises(ValueError, match="policy_seed"):
+        ex.per_policy_table(trials.drop(columns="policy_seed"), ["x"])
+    with pytest.raises(ValueError, match="no trial"):
+        ex.per_policy_table(trials[trials["controller"] == "MPC"], ["x"])
+
+
+def test_summary_table_order_with_a_repeated_label_lists_each_group_once():
+    trials = pd.DataFrame({"controller": ["RL", "RL", "MPC"], "x": [1.0, 2.0, 3.0]})
+    table = ex.summary_table(trials, ["x"], order={"controller": ["RL", "RL", "MPC"]})
+    assert list(table.index) == ["RL", "MPC"] and list(table["n"]) == [2, 1]
 
 
 # ---------------------------------------------------------------- scenarios
@@ -593,6 +640,14 @@ def test_monotonicity_violations():
     bad = ex.monotonicity_violations(probes)
     assert list(bad["controller"]) == ["B"] and bad["survived_at_n"].iloc[0] == 600.0
     assert ex.monotonicity_violations(probes[probes["controller"] == "A"]).empty
+
+
+def test_monotonicity_violations_keep_each_trained_policy_s_search_apart():
+    # Policy 0 fails at 300 N, policy 1 survives 600 N: two monotone searches, not one broken one.
+    probes = pd.DataFrame({"controller": "RL", "policy_seed": [0, 0, 1, 1], "direction": "+x", "seed": 100,
+                           "force_n": [0.0, 300.0, 0.0, 600.0], "survived": [True, False, True, True]})
+    assert ex.monotonicity_violations(probes).empty
+    assert len(ex.monotonicity_violations(probes.drop(columns="policy_seed"))) == 1
 
 
 def test_cumulative_energy_ends_at_the_metric_energy():

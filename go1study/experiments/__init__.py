@@ -6,6 +6,9 @@ Notebooks 07 to 13 are built from this package, one module per concern:
   ``fast()`` presets (``study()`` picks by fast mode);
 * :mod:`~go1study.experiments.specs`: :class:`ControllerSpec` (serializable, so trials can be cached
   by it), :func:`ppo`, :func:`mpc`, :func:`stand`, :func:`study_planner`;
+* :mod:`~go1study.experiments.roster`: the compared controllers, :func:`study_controllers` (the RL
+  as the three shipped training seeds of ``rl.tuned()``, :func:`study_policies`, and the MPC), and
+  :func:`labels`, :func:`one_per_label`, :func:`by_policy` for policies that share a label;
 * :mod:`~go1study.experiments.scenarios`: :func:`walk_scenario`, :func:`push_scenario` (a push at a
   seed-dependent time, the same for every controller);
 * :mod:`~go1study.experiments.trials`: :func:`run_cached`, :func:`run_many` and :func:`sweep` (batches
@@ -37,8 +40,16 @@ from go1study.experiments.specs import (
     mpc,
     ppo,
     stand,
-    study_controllers,
     study_planner,
+)
+from go1study.experiments.roster import (
+    STUDY_POLICY_SEEDS,
+    by_policy,
+    labels,
+    one_per_label,
+    policy_folder,
+    study_controllers,
+    study_policies,
 )
 from go1study.experiments.configs import (
     CONFIGS,
@@ -104,7 +115,7 @@ from go1study.experiments.results import (
     results_path,
     write_results,
 )
-from go1study.experiments.tables import fmt_mean_std, mean_std, rl_minus_mpc, summary_table
+from go1study.experiments.tables import fmt_mean_std, mean_std, per_policy_table, rl_minus_mpc, summary_table
 from go1study.experiments.pushes import PushStudy, push_study, push_table, push_videos
 from go1study.experiments.maxpush import (
     first_failing_push,

@@ -118,8 +118,9 @@ def max_push_sweep(specs: Iterable[ControllerSpec], directions: Iterable[str], s
     for (spec, d, seed, _, _), (r, _) in zip(jobs, results):
         r = dict(r)
         probes = r.pop("probes")
-        rows.append({"controller": spec.label, **r})
-        probe_rows += [{"controller": spec.label, "direction": d, "seed": seed, "probe": i, **p}
+        rows.append({"controller": spec.label, "policy_seed": spec.policy_seed, **r})
+        probe_rows += [{"controller": spec.label, "policy_seed": spec.policy_seed, "direction": d, "seed": seed,
+                        "probe": i, **p}
                        for i, p in enumerate(probes)]
     return pd.DataFrame(rows), pd.DataFrame(probe_rows)
 
@@ -135,15 +136,19 @@ def monotonicity_violations(probes: pd.DataFrame) -> pd.DataFrame:
         survived one above it. Empty when every search was monotone.
     """
     rows = []
-    for (ctrl, d, seed), g in probes.groupby(["controller", "direction", "seed"], sort=False):
+    keys = ["controller", *(["policy_seed"] if "policy_seed" in probes.columns else []), "direction", "seed"]
+    for key, g in probes.groupby(keys, sort=False, dropna=False):
+        ctrl, d, seed = key[0], key[-2], key[-1]
         failed = g.loc[~g["survived"].astype(bool), "force_n"]
         if failed.empty:
             continue
         above = g.loc[g["survived"].astype(bool) & (g["force_n"] > failed.min()), "force_n"]
         if not above.empty:
-            rows.append({"controller": ctrl, "direction": d, "seed": seed, "failed_at_n": float(failed.min()),
+            rows.append({"controller": ctrl, "policy_seed": key[1] if len(key) == 4 else None, "direction": d,
+                         "seed": seed, "failed_at_n": float(failed.min()),
                          "survived_at_n": float(above.max())})
-    return pd.DataFrame(rows, columns=["controller", "direction", "seed", "failed_at_n", "survived_at_n"])
+    return pd.DataFrame(rows, columns=["controller", "policy_seed", "direction", "seed", "failed_at_n",
+                                       "survived_at_n"])
 
 
 def first_failing_push(spec: ControllerSpec, direction: str, forces_n: Sequence[float], *, seed: int = 0,

@@ -75,12 +75,13 @@ def push_table(trials: pd.DataFrame, directions: Sequence[str], labels: Sequence
 
 def push_videos(trajectories: Iterable[Trajectory], *, seed: int, direction: str, fps: float,
                 size: tuple[int, int], before_s: float = 0.5, duration_s: float = 2.2) -> dict:
-    """Videos, one per controller, of one seed's push along ``direction``: label -> frames."""
+    """Videos, one per controller label (its first trajectory), of one seed's push along
+    ``direction``: label -> frames."""
     width, height = size
     videos = {}
     for traj in trajectories:
         push = trial_push(traj)
-        if traj.meta["seed"] == seed and push_direction(push.force_n) == direction:
+        if traj.meta["seed"] == seed and push_direction(push.force_n) == direction and traj.meta["label"] not in videos:
             videos[traj.meta["label"]] = video(traj, fps=fps, width=width, height=height,
                                                start_s=max(0.0, push.start_s - before_s), duration_s=duration_s)
     return videos

@@ -93,11 +93,6 @@ def study_planner() -> plannerlib.PlannerConfig:
     return fastmode.pick(plannerlib.study(), plannerlib.fast())
 
 
-def study_controllers() -> list[ControllerSpec]:
-    """Both controllers of the comparison: ``[ppo(), mpc(study_planner())]``."""
-    return [ppo(), mpc(study_planner())]
-
-
 _CONTROLLERS: dict = {}
 
 

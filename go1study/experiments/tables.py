@@ -39,11 +39,22 @@ def summary_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[
         keys = []
         for level in by:
             seen = list(dict.fromkeys(trials[level]))
-            wanted = [v for v in order.get(level, seen) if v in seen]
+            wanted = [v for v in dict.fromkeys(order.get(level, seen)) if v in seen]
             keys.append(wanted + [v for v in seen if v not in wanted])
         idx = pd.MultiIndex.from_product(keys, names=by) if len(by) > 1 else pd.Index(keys[0], name=by[0])
         out = out.reindex([i for i in idx if i in out.index])
     return out
+
+
+def per_policy_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[str] = ()) -> pd.DataFrame:
+    """:func:`summary_table` of the trials of trained policies, per ``by`` group, controller and
+    ``policy_seed``: the policy-to-policy spread behind a pooled RL row."""
+    if "policy_seed" not in trials.columns:
+        raise ValueError(f"trials lacks the column 'policy_seed'; has {list(trials.columns)}")
+    rows = trials[trials["policy_seed"].notna()].astype({"policy_seed": int})
+    if rows.empty:
+        raise ValueError("no trial in the table comes from a trained policy (policy_seed is empty everywhere)")
+    return summary_table(rows, columns, by=[*by, "controller", "policy_seed"])
 
 
 def rl_minus_mpc(trials: pd.DataFrame, column: str, *, by: str = "direction", rl: str = "RL",

@@ -90,6 +90,25 @@ def test_classify_trial_reads_the_push_from_the_metadata():
     assert out["force_n"] == 300.0 and out["survived"]
 
 
+def test_a_trial_whose_simulation_diverged_fell_where_the_runner_stopped_it():
+    meta = {"scenario": {"command_vx_mps": 0.5,
+                         "pushes": [{"force_n": [-1900.0, 0.0, 0.0], "start_s": 4.0, "duration_s": 0.2}]},
+            "failure_reason": "diverged: bad qacc", "failure_time_s": 4.6}
+
+    class Cut:  # ended 1 s after the push, well before push end + within_s: classify_push would refuse it
+        frame = pd.DataFrame(_trial(lambda t: 0.5, t_end=5.2))
+
+    Cut.meta = meta
+    out = sv.classify_trial(Cut())
+    assert out["fell"] and not out["survived"] and not out["skidded"] and out["fall_time_s"] == 4.6
+    Cut.meta = {**meta, "failure_time_s": 3.0}  # diverged before the push: no outcome
+    early = sv.classify_trial(Cut())
+    assert early["failed_before_push"] and not any(early[k] for k in sv.OUTCOME_COLUMNS)
+    Cut.meta = {**meta, "failure_reason": "non-foot ground contact: trunk"}  # not diverged: still refused
+    with pytest.raises(ValueError, match="run it longer"):
+        sv.classify_trial(Cut())
+
+
 def test_firth_fit_of_two_forces_is_the_half_count_correction():
     # Two forces make the model saturated, where Firth's fit adds 1/2 to every cell: 3 of 4 -> 3.5/5, 1 of 4 -> 1.5/5.
     force = [100.0] * 4 + [200.0] * 4

@@ -72,12 +72,20 @@ def classify_push(t, vx, nonfoot_contact, *, push_start_s: float, push_end_s: fl
 
 
 def classify_trial(traj, rule: SurvivalRule = SurvivalRule()) -> dict:
-    """:func:`classify_push` of a runner ``Trajectory`` with one push (its push and command read from its metadata)."""
+    """:func:`classify_push` of a runner ``Trajectory`` with one push (its push and command read from its
+    metadata). A trial whose simulation diverged ended early (the runner stops it, failed): it fell at
+    the runner's failure time, or failed before its push when that time comes first."""
     scenario = traj.meta["scenario"]
     if not scenario["pushes"]:
         raise ValueError("the trial has no push; build it with experiments.push_scenario(...)")
     push = scenario["pushes"][0]
     f = traj.frame
+    if str(traj.meta.get("failure_reason") or "").startswith("diverged"):
+        t_fail = float(traj.meta["failure_time_s"])
+        before = t_fail < push["start_s"]
+        return {"force_n": float(np.linalg.norm(push["force_n"])), "survived": False, "fell": not before,
+                "skidded": False, "failed_before_push": before, "fall_time_s": np.nan if before else t_fail,
+                "back_to_command_s": np.inf}
     return {"force_n": float(np.linalg.norm(push["force_n"])),
             **classify_push(f["t"], f["vx"], f["nonfoot_contact"], push_start_s=push["start_s"],
                             push_end_s=push["start_s"] + push["duration_s"],

@@ -24,8 +24,8 @@
 # results).
 #
 # **How long it takes.** About half a minute in full mode (the bootstrap of the four largest-push
-# claims, 1999 resamples each), a few seconds in fast mode. The tables it reads take about 2 hours
-# of a 2-core machine to make in full (an estimate; see each notebook's first cell).
+# claims, 1999 resamples each), a few seconds in fast mode. The tables it reads took about 2 hours
+# of a 2-core machine to make in full (notebooks 07 to 12, measured; the README's timing table).
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode

@@ -6,9 +6,7 @@ Notebooks 07 to 13 are built from this package, one module per concern:
   ``fast()`` presets (``study()`` picks by fast mode);
 * :mod:`~go1study.experiments.specs`: :class:`ControllerSpec` (serializable, so trials can be cached
   by it), :func:`ppo`, :func:`mpc`, :func:`stand`, :func:`study_planner`;
-* :mod:`~go1study.experiments.roster`: the compared controllers, :func:`study_controllers` (the RL
-  as the three shipped training seeds of ``rl.tuned()``, :func:`study_policies`, and the MPC), and
-  :func:`labels`, :func:`one_per_label`, :func:`by_policy` for policies that share a label;
+* :mod:`~go1study.experiments.roster`: :func:`study_controllers` (three trained policies and the MPC);
 * :mod:`~go1study.experiments.scenarios`: :func:`walk_scenario`, :func:`push_scenario` (a push at a
   seed-dependent time, the same for every controller);
 * :mod:`~go1study.experiments.trials`: :func:`run_cached`, :func:`run_many` and :func:`sweep` (batches
@@ -19,8 +17,7 @@ Notebooks 07 to 13 are built from this package, one module per concern:
 * :mod:`~go1study.experiments.pushes` (:func:`push_study`) and :mod:`~go1study.experiments.maxpush`
   (:func:`max_push_force`, :func:`first_failing_push`);
 * :mod:`~go1study.experiments.figures`: tidy time series, the push figure, videos;
-* :mod:`~go1study.experiments.results`: results tables with their provenance records;
-  :mod:`~go1study.experiments.tables`: mean ± std per group;
+* :mod:`~go1study.experiments.results` (tables with provenance), :mod:`~go1study.experiments.tables`;
 * :mod:`~go1study.experiments.pushcurve`: the largest push as a survival curve (:func:`max_push_curve`);
 * :mod:`~go1study.experiments.policies`: every shipped PPO policy (recipe × training seed) on the
   bars' trials of :mod:`go1study.reliability` (``data/results/rl_policies.csv``; a command,

@@ -110,10 +110,8 @@ summary
 # policy:
 
 # %%
-per_policy = experiments.per_policy_table(trials, ["position_deviation_m", "settling_time_s"], by=["direction"])
-per_policy["falls after the push"] = trials[trials["policy_seed"].notna()].groupby(
-    ["direction", "controller", trials["policy_seed"].dropna().astype(int)])["failed_after_push"].sum()
-per_policy
+experiments.per_policy_table(trials, ["position_deviation_m", "settling_time_s"], by=["direction"],
+                             sums={"falls after the push": "failed_after_push"})
 
 # %% [markdown]
 # The paper compares the controllers as differences: RL settles about 0.25 s sooner than MPC after

@@ -121,10 +121,8 @@ summary
 # The RL rows pool the three trained policies of the study's recipe; per policy (training seed):
 
 # %%
-per_policy = experiments.per_policy_table(trials, ["distance_m", "mean_vx_mps", "vy_variance"], by=["scene"])
-per_policy["failures"] = trials[trials["policy_seed"].notna()].groupby(
-    ["scene", "controller", trials["policy_seed"].dropna().astype(int)])["failed"].sum()
-per_policy
+experiments.per_policy_table(trials, ["distance_m", "mean_vx_mps", "vy_variance"], by=["scene"],
+                             sums={"failures": "failed"})
 
 # %%
 colours = experiments.palette(labels)

@@ -136,16 +136,17 @@ def monotonicity_violations(probes: pd.DataFrame) -> pd.DataFrame:
         survived one above it. Empty when every search was monotone.
     """
     rows = []
-    keys = ["controller", *(["policy_seed"] if "policy_seed" in probes.columns else []), "direction", "seed"]
-    for key, g in probes.groupby(keys, sort=False, dropna=False):
-        ctrl, d, seed = key[0], key[-2], key[-1]
+    if "policy_seed" not in probes.columns:
+        probes = probes.assign(policy_seed=None)
+    for (ctrl, policy_seed, d, seed), g in probes.groupby(["controller", "policy_seed", "direction", "seed"],
+                                                         sort=False, dropna=False):
         failed = g.loc[~g["survived"].astype(bool), "force_n"]
         if failed.empty:
             continue
         above = g.loc[g["survived"].astype(bool) & (g["force_n"] > failed.min()), "force_n"]
         if not above.empty:
-            rows.append({"controller": ctrl, "policy_seed": key[1] if len(key) == 4 else None, "direction": d,
-                         "seed": seed, "failed_at_n": float(failed.min()),
+            rows.append({"controller": ctrl, "policy_seed": policy_seed, "direction": d, "seed": seed,
+                         "failed_at_n": float(failed.min()),
                          "survived_at_n": float(above.max())})
     return pd.DataFrame(rows, columns=["controller", "policy_seed", "direction", "seed", "failed_at_n",
                                        "survived_at_n"])

@@ -46,15 +46,21 @@ def summary_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[
     return out
 
 
-def per_policy_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[str] = ()) -> pd.DataFrame:
+def per_policy_table(trials: pd.DataFrame, columns: Sequence[str], *, by: Sequence[str] = (),
+                     sums: dict[str, str] | None = None) -> pd.DataFrame:
     """:func:`summary_table` of the trials of trained policies, per ``by`` group, controller and
-    ``policy_seed``: the policy-to-policy spread behind a pooled RL row."""
+    ``policy_seed``: the policy-to-policy spread behind a pooled RL row. ``sums`` adds counts:
+    ``{"falls": "failed"}`` is the number of failed trials per group."""
     if "policy_seed" not in trials.columns:
         raise ValueError(f"trials lacks the column 'policy_seed'; has {list(trials.columns)}")
     rows = trials[trials["policy_seed"].notna()].astype({"policy_seed": int})
     if rows.empty:
         raise ValueError("no trial in the table comes from a trained policy (policy_seed is empty everywhere)")
-    return summary_table(rows, columns, by=[*by, "controller", "policy_seed"])
+    keys = [*by, "controller", "policy_seed"]
+    out = summary_table(rows, columns, by=keys)
+    for name, column in (sums or {}).items():
+        out[name] = rows.groupby(keys)[column].sum()
+    return out
 
 
 def rl_minus_mpc(trials: pd.DataFrame, column: str, *, by: str = "direction", rl: str = "RL",

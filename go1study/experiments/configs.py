@@ -21,6 +21,8 @@ from go1study.runner import PUSH_DIRECTIONS
 #: from the tuning seeds 0-99 that chose the controllers.
 EVALUATION_SEEDS = seedlib.evaluation_seeds(seedlib.N_EVALUATION_SEEDS)
 FAST_SEEDS = seedlib.evaluation_seeds(1)
+#: The push study's trial seeds: more of them, as its responses exclude the pushes that fell.
+PUSH_SEEDS = seedlib.evaluation_seeds(seedlib.N_PUSH_SEEDS)
 
 #: The push-response settings (the arguments of :func:`go1study.metrics.push_response`): settling band
 #: (m/s), trailing-mean smoothing (s), window after the push (s) and pre-push baseline (s).
@@ -158,7 +160,7 @@ class WalkStudyConfig(_Presets):
 class PushStudyConfig(_Presets):
     """The push experiment: every direction and seed, the paper's 150 N for 0.2 s."""
 
-    seeds: tuple[int, ...] = EVALUATION_SEEDS
+    seeds: tuple[int, ...] = PUSH_SEEDS
     """Trial seeds (evaluation seeds); each also picks the push time, the same for every controller."""
     directions: tuple[str, ...] = tuple(PUSH_DIRECTIONS)
     """Push directions (world frame)."""

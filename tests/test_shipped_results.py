@@ -1,0 +1,52 @@
+"""The shipped results tables (``data/results/``) against the bars of the study's statistics.
+
+These read the committed tables, not a fresh run: they fail when a rerun ships tables with too
+few trials, tuning seeds or a single trained policy.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from go1study import seeds
+from go1study.experiments import claims as cl
+from go1study.paths import RESULTS_DIR
+
+#: Tables with one row per trial and a seed column, and whether their RL rows name a policy seed.
+TRIAL_TABLES = {"standardized_task": True, "push_x": True, "push_y": True, "max_push_curve": True,
+                "max_push": True, "max_push_probes": True, "cost_of_transport": True, "terrain": True,
+                "failure_recovery": True, "joint_usage": True, "mpc_reliability": False, "rl_policies": True}
+
+
+def _table(name: str) -> pd.DataFrame:
+    path = RESULTS_DIR / f"{name}.csv"
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: the full study (make study) writes it")
+    return pd.read_csv(path)
+
+
+@pytest.mark.parametrize("name", sorted(TRIAL_TABLES))
+def test_shipped_tables_hold_evaluation_seeds_only(name):
+    table = _table(name)
+    seeds.check_evaluation_seeds(table, name=name)
+
+
+@pytest.mark.parametrize("name", sorted(n for n, has_rl in TRIAL_TABLES.items() if has_rl))
+def test_shipped_rl_rows_come_from_three_trained_policies(name):
+    table = _table(name)
+    rl = table[table["controller"] == "RL"] if "controller" in table.columns else table
+    assert rl["policy_seed"].notna().all(), f"{name}: RL rows without a policy_seed"
+    assert rl["policy_seed"].nunique() >= 3, f"{name}: policy seeds {sorted(rl['policy_seed'].unique())}"
+
+
+def test_shipped_push_curve_has_five_forces_and_ten_seeds_per_side():
+    curve = _table("max_push_curve")
+    per = curve.groupby(["controller", "direction"]).agg(forces=("force_n", "nunique"), seeds=("seed", "nunique"))
+    assert len(per) == 8, per  # two controllers × four directions
+    assert (per["forces"] >= 5).all() and (per["seeds"] >= 10).all(), per
+
+
+def test_shipped_claims_meet_the_bars():
+    problems = cl.bar_problems(_table("claims"))
+    assert problems.empty, "claims.csv falls short of the bars:\n" + problems.to_string(index=False)

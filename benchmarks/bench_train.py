@@ -15,9 +15,11 @@ each one's training steps/s and its speedup over the first, before the ratio
 line of the last one. ``workers`` splits the envs over one process per core
 (:class:`go1study.vecenv.WorkerVecEnv`) and trains the same numbers as
 ``dummy``; ``batched`` steps each process's share in one C call per control
-step (:mod:`go1study.batchenv`).
+step (:mod:`go1study.batchenv`). ``--preset tuned,wide`` does the same for each preset (with every
+vectorized env named), so two recipes' training speeds are compared in one run; each training also
+prints how its wall time splits into rollouts and policy updates (its ``meta.json``).
 
-    python benchmarks/bench_train.py [--timesteps 100000] [--raw-steps 16000] [--preset tuned] [--vec-env workers,batched]
+    python benchmarks/bench_train.py [--timesteps 100000] [--raw-steps 16000] [--preset tuned,wide] [--vec-env batched]
 """
 
 from __future__ import annotations
@@ -35,12 +37,12 @@ import stable_baselines3
 import torch
 
 import go1study
-from go1study import rl
+from go1study import rl, training
 
 
 def raw_steps_per_s(cfg: rl.PPOConfig, n_env_steps: int, seed: int) -> float:
     """Env steps/s of the training vec env under random actions (all envs together)."""
-    venv = rl._make_vec_env(cfg)  # the very vec env rl.train builds
+    venv = training.make_vec_env(cfg)  # the very vec env rl.train builds
     try:
         venv.seed(seed)
         venv.reset()
@@ -62,7 +64,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--timesteps", type=int, default=100_000, help="PPO training steps (all envs together)")
     parser.add_argument("--raw-steps", type=int, default=16_000, help="env steps of each raw block")
-    parser.add_argument("--preset", choices=sorted(rl.PRESETS), default="tuned")
+    parser.add_argument("--preset", default="tuned",
+                        help=f"comma-separated presets measured side by side (of {', '.join(sorted(rl.PRESETS))})")
     parser.add_argument("--n-envs", type=int, default=None, help="override the preset's number of envs")
     parser.add_argument("--n-steps", type=int, default=None, help="override the preset's rollout length per env")
     parser.add_argument("--seed", type=int, default=0)
@@ -73,38 +76,43 @@ def main() -> None:
     if args.timesteps < 1 or args.raw_steps < 1:
         parser.error(f"--timesteps and --raw-steps must be >= 1, got {args.timesteps} and {args.raw_steps}")
 
-    cfg = rl.PRESETS[args.preset]()
+    presets = args.preset.split(",")
+    for name in presets:
+        if name not in rl.PRESETS:
+            parser.error(f"--preset: {name!r} is not one of {', '.join(sorted(rl.PRESETS))}")
+    kinds = args.vec_env.split(",")
+    for kind in kinds:
+        if kind not in ("dummy", "workers", "batched", "subproc"):
+            parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, batched, subproc")
     overrides = {"total_timesteps": args.timesteps, "seed": args.seed}
     if args.n_envs is not None:
         overrides["n_envs"] = args.n_envs
     if args.n_steps is not None:
         overrides["n_steps"] = args.n_steps
-    cfg = dataclasses.replace(cfg, **overrides)
-    if cfg.batch_size > cfg.n_steps * cfg.n_envs:
-        cfg = dataclasses.replace(cfg, batch_size=cfg.n_steps * cfg.n_envs)
+    cfg = dataclasses.replace(rl.PRESETS[presets[0]](), **overrides)
     torch.set_num_threads(cfg.torch_threads)
-    kinds = args.vec_env.split(",")
-    for kind in kinds:
-        if kind not in ("dummy", "workers", "batched", "subproc"):
-            parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, batched, subproc")
 
     print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, sb3 {stable_baselines3.__version__}, "
           f"torch {torch.__version__} ({cfg.torch_threads} thread), python {platform.python_version()}")
     first = None
-    for kind in kinds:
-        c = dataclasses.replace(cfg, vec_env=kind)
+    for name, kind in [(p, k) for p in presets for k in kinds]:
+        c = dataclasses.replace(rl.PRESETS[name](), vec_env=kind, **overrides)
+        if c.batch_size > c.n_steps * c.n_envs:
+            c = dataclasses.replace(c, batch_size=c.n_steps * c.n_envs)
         raw, train, meta = measure(c, args.raw_steps, args.seed)
-        workers = f", {rl.worker_count(c)} workers" if kind in ("workers", "batched") else ""
-        print(f"preset {args.preset}: {c.n_envs} envs ({kind}{workers}), n_steps {c.n_steps}, batch {c.batch_size}, "
-              f"{c.n_epochs} epochs, net {list(c.net_arch)}, obs norm {c.normalize_obs}")
+        workers = f", {training.worker_count(c)} workers" if kind in ("workers", "batched") else ""
+        print(f"preset {name}: {c.n_envs} envs ({kind}{workers}), n_steps {c.n_steps}, batch {c.batch_size}, "
+              f"{c.n_epochs} epochs, net {list(c.net_arch)}, obs norm {c.normalize_obs}, "
+              f"update threads {c.update_threads if c.update_threads is not None else c.torch_threads}")
         print(f"  raw vec-env steps/s (random actions, no learning): {raw[0]:,.0f}  "
               f"(before training {raw[1]:,.0f}, after {raw[2]:,.0f}; {args.raw_steps} steps each)")
         print(f"  PPO training env steps/s (rl.train, {meta['total_timesteps']} steps in {meta['wall_time_s']:.1f} s): "
               f"{train:,.0f}")
+        print(f"  of its wall time: rollouts {meta['rollout_wall_s']:.1f} s, policy updates {meta['update_wall_s']:.1f} s")
         if first is None:
-            first = (kind, train)
+            first = (f"{name} {kind}", train)
         else:
-            print(f"  training speedup {kind}/{first[0]}: {train / first[1]:.2f}")
+            print(f"  training speedup {name} {kind}/{first[0]}: {train / first[1]:.2f}")
     print(f"ratio train/raw: {train / raw[0]:.2f}")
 
 

@@ -1,14 +1,9 @@
 """PPO (stable-baselines3) for ``go1study/Go1Walk-v0``: presets, training, loading, and the runner adapter.
 
-Two presets:
-
-* :func:`paper` — the paper's stated hyperparameters (MlpPolicy, learning rate
-  5.9e-4, n_steps 128, clip range 0.2, 1e6 timesteps); every other field is
-  stable-baselines3's default, listed explicitly below.
-* :func:`tuned` — what trains a walking, push-robust policy here in about 15
-  minutes on two cores: 16 envs split over one worker process per core
-  (:class:`~go1study.vecenv.WorkerVecEnv`), a trot-clock reward, random pushes
-  during training, observation and reward normalization.
+Presets (:data:`PRESETS`): :func:`paper`, the paper's stated hyperparameters (every other field
+stable-baselines3's default, listed explicitly); :func:`tuned`, the study's recipe (a trot-clock
+reward, random pushes during training, normalization); :func:`wide`, the same collected from more,
+shorter env segments in less wall time; :func:`heading` and :func:`randomized`, two variants.
 
 A trained policy is a folder: ``model.zip`` (SB3), ``vecnormalize.pkl`` (the
 observation statistics), ``config.json``, ``meta.json`` (seed, timesteps,
@@ -18,11 +13,8 @@ wall time, versions) and ``learning_curve.csv``.
 from __future__ import annotations
 
 import dataclasses
-import io
 import json
-import os
 import pickle
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +23,7 @@ import numpy as np
 from go1study import env as go1env
 from go1study import model as go1
 from go1study._validate import check_choice, check_int, check_positive, check_real
-from go1study.io import atomic_write_bytes, atomic_write_text, config_to_dict, env_config_from_dict
+from go1study.io import env_config_from_dict
 from go1study.randomization import DomainRandomization
 
 
@@ -82,6 +74,8 @@ class PPOConfig:
     """Seed of the envs, the network initialization and the minibatch sampling."""
     torch_threads: int = 1
     """Torch CPU threads; 1 leaves the other core to the simulation."""
+    update_threads: int | None = None
+    """Torch threads during each policy update, while the envs wait (0: every core; None: ``torch_threads``)."""
     env: go1env.EnvConfig = field(default_factory=go1env.EnvConfig)
     """The environment trained on."""
 
@@ -100,6 +94,8 @@ class PPOConfig:
         check_real("PPOConfig.ent_coef", self.ent_coef, min_value=0.0)
         check_int("PPOConfig.seed", self.seed, min_value=0)
         check_int("PPOConfig.torch_threads", self.torch_threads, min_value=1)
+        if self.update_threads is not None:
+            check_int("PPOConfig.update_threads", self.update_threads, min_value=0)
         if not self.net_arch or not all(isinstance(n, int) and n > 0 for n in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
         if not isinstance(self.env, go1env.EnvConfig):
@@ -154,6 +150,19 @@ def tuned() -> PPOConfig:
     )
 
 
+def wide() -> PPOConfig:
+    """:func:`tuned` with each 4,096-step rollout collected from 64 envs × 64 steps instead of 16 × 256,
+    and the policy update on every core while the envs wait.
+
+    The same samples per update, batches and epochs; the vectorized env's cost per call is paid for
+    64 envs at once, so training takes about two thirds of the wall time (timings:
+    ``benchmarks/bench_train.py``). Shorter segments bootstrap the return from the value function
+    more often. A candidate for the study's recipe, evaluated beside it
+    (``python -m go1study.experiments.policies``).
+    """
+    return dataclasses.replace(tuned(), n_envs=64, n_steps=64, update_threads=0)
+
+
 def heading() -> PPOConfig:
     """:func:`tuned` with a heading penalty 20 times stronger (``reward.heading`` -20 on yaw²).
 
@@ -188,153 +197,14 @@ def fast() -> PPOConfig:
                                batch_size=256)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "heading": heading, "randomized": randomized, "fast": fast}
-
-
-# --------------------------------------------------------------------------------------
-# Training
-# --------------------------------------------------------------------------------------
-def worker_count(cfg: PPOConfig) -> int:
-    """Worker processes ``cfg`` trains with under ``vec_env="workers"`` or ``"batched"``: ``n_workers``, or
-    one per core."""
-    n = cfg.n_workers or (os.cpu_count() or 1)
-    return max(1, min(n, cfg.n_envs))
-
-
-def _make_vec_env(cfg: PPOConfig):
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
-
-    if cfg.vec_env == "batched":
-        from go1study import batchenv
-
-        venv = VecMonitor(batchenv.make(cfg.env, cfg.n_envs, n_workers=worker_count(cfg), seed=cfg.seed))
-    else:
-        kwargs = {}
-        if cfg.vec_env == "workers":
-            from go1study.vecenv import WorkerVecEnv
-
-            cls = WorkerVecEnv
-            kwargs["n_workers"] = worker_count(cfg)
-        else:
-            cls = DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv
-        venv = make_vec_env(go1env.Go1WalkEnv, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=cls,
-                            env_kwargs={"config": cfg.env}, vec_env_kwargs=kwargs)
-    if cfg.normalize_obs or cfg.normalize_reward:
-        venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
-                            gamma=cfg.gamma, clip_obs=10.0)
-    return venv
-
-
-class _CurveCallback:
-    """Collects the learning curve (one row per rollout) and drives a tqdm bar."""
-
-    def __new__(cls, total, progress):
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        class Callback(BaseCallback):
-            def __init__(self):
-                super().__init__()
-                self.rows = []
-                self.bar = None
-                self.t0 = time.perf_counter()
-
-            def _on_training_start(self):
-                if progress:
-                    from tqdm.auto import tqdm
-
-                    self.bar = tqdm(total=total, unit="step", desc="PPO", smoothing=0.1)
-
-            def _on_step(self):
-                if self.bar is not None:
-                    self.bar.update(self.training_env.num_envs)
-                return True
-
-            def _on_rollout_end(self):
-                buf = self.model.ep_info_buffer
-                self.rows.append({
-                    "timesteps": self.num_timesteps,
-                    "wall_s": time.perf_counter() - self.t0,
-                    "ep_reward_mean": float(np.mean([e["r"] for e in buf])) if buf else np.nan,
-                    "ep_length_mean": float(np.mean([e["l"] for e in buf])) if buf else np.nan,
-                    "episodes": len(buf),
-                })
-
-            def _on_training_end(self):
-                if self.bar is not None:
-                    self.bar.close()
-
-        return Callback()
+PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:
-    """Train PPO with ``cfg`` and save the policy folder to ``out_dir``.
+    """Train PPO with ``cfg`` and save the policy folder to ``out_dir``: :func:`go1study.training.train`."""
+    from go1study import training
 
-    Args:
-        cfg: the run's :class:`PPOConfig`.
-        out_dir: folder to write (created; existing files are replaced atomically).
-        progress: show a tqdm bar.
-
-    Returns:
-        ``out_dir`` as a Path.
-    """
-    import pandas as pd
-    import torch
-    from stable_baselines3 import PPO
-
-    if not isinstance(cfg, PPOConfig):
-        raise TypeError(f"cfg must be a PPOConfig (see go1study.rl.tuned()), got {cfg!r}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(cfg.torch_threads)
-    venv = _make_vec_env(cfg)
-    policy_kwargs = {"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
-                     "log_std_init": cfg.log_std_init}
-    model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
-                batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
-                clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
-                max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
-                verbose=0)
-    callback = _CurveCallback(cfg.total_timesteps, progress)
-    # The policy's Normal distribution checks its arguments on every step by default; they come from
-    # the network, and the checks cost time on every step. The numbers do not change.
-    validate = torch.distributions.Distribution._validate_args
-    torch.distributions.Distribution.set_default_validate_args(False)
-    t0 = time.perf_counter()
-    try:
-        model.learn(total_timesteps=cfg.total_timesteps, callback=callback)
-    finally:
-        torch.distributions.Distribution.set_default_validate_args(validate)
-    wall = time.perf_counter() - t0
-    _save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows))
-    venv.close()
-    return out
-
-
-def _save_policy(out: Path, model, venv, cfg: PPOConfig, wall_s: float, curve) -> None:
-    import mujoco
-    import stable_baselines3
-    import torch
-
-    import go1study
-    from go1study.io import atomic_write_csv
-    from go1study.runner import git_commit
-
-    # Through memory and a unique temporary file each, so that two runs writing the same folder at
-    # once (two notebooks training the same config, say) cannot move each other's files.
-    weights = io.BytesIO()
-    model.save(weights)
-    atomic_write_bytes(out / POLICY_FILES["weights"], weights.getvalue())
-    if hasattr(venv, "obs_rms"):
-        atomic_write_bytes(out / POLICY_FILES["normalization"], pickle.dumps(venv))  # as VecNormalize.save
-    atomic_write_text(out / POLICY_FILES["config"], json.dumps(config_to_dict(cfg), indent=2))
-    meta = {"seed": cfg.seed, "total_timesteps": int(model.num_timesteps), "wall_time_s": wall_s,
-            "steps_per_s": model.num_timesteps / wall_s, "package_version": go1study.__version__,
-            "git_commit": git_commit(), "sb3_version": stable_baselines3.__version__,
-            "torch_version": torch.__version__, "mujoco_version": mujoco.__version__,
-            "cpu_count": os.cpu_count()}
-    atomic_write_text(out / POLICY_FILES["meta"], json.dumps(meta, indent=2))
-    atomic_write_csv(out / POLICY_FILES["curve"], curve)
+    return training.train(cfg, out_dir, progress=progress)
 
 
 def load_config(policy_dir: str | Path) -> PPOConfig:

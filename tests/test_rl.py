@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from go1study import paths, rl, runner
+from go1study import paths, rl, runner, training
 from go1study import env as go1env
 from go1study import model as go1
 
@@ -34,6 +34,9 @@ def test_tiny_training_writes_a_self_describing_folder(tiny_policy):
     assert meta["seed"] == TINY.seed
     assert meta["total_timesteps"] >= TINY.total_timesteps
     assert meta["wall_time_s"] > 0 and meta["steps_per_s"] > 0
+    # The wall time splits into the rollouts and the policy updates between them.
+    assert meta["rollout_wall_s"] > 0 and meta["update_wall_s"] > 0
+    assert meta["rollout_wall_s"] + meta["update_wall_s"] == pytest.approx(meta["wall_time_s"], rel=0.05)
     for key in ("package_version", "git_commit", "sb3_version", "torch_version", "mujoco_version"):
         assert meta[key], key
     curve = pd.read_csv(tiny_policy / "learning_curve.csv")
@@ -44,6 +47,27 @@ def test_tiny_training_writes_a_self_describing_folder(tiny_policy):
 
 def test_load_config_round_trips(tiny_policy):
     assert rl.load_config(tiny_policy) == TINY
+
+
+def test_update_threads_apply_to_the_updates_only(tmp_path, monkeypatch):
+    import torch
+    from stable_baselines3 import PPO
+
+    seen = []
+    original = PPO.train
+    monkeypatch.setattr(PPO, "train", lambda self: (seen.append(torch.get_num_threads()), original(self))[1])
+    before = torch.get_num_threads()
+    rl.train(dataclasses.replace(TINY, vec_env="dummy", update_threads=2), tmp_path, progress=False)
+    assert seen == [2, 2]  # one update per rollout, on two threads
+    assert torch.get_num_threads() == TINY.torch_threads
+    torch.set_num_threads(before)
+
+
+def test_wide_is_tuned_with_more_shorter_segments():
+    wide, tuned = rl.wide(), rl.tuned()
+    assert wide.n_envs * wide.n_steps == tuned.n_envs * tuned.n_steps  # the same samples per update
+    assert wide.n_envs > tuned.n_envs and wide.update_threads == 0
+    assert dataclasses.replace(wide, n_envs=tuned.n_envs, n_steps=tuned.n_steps, update_threads=None) == tuned
 
 
 def test_ppo_controller_runs_through_the_runner(tiny_policy):
@@ -130,10 +154,10 @@ def test_two_saves_into_one_folder_at_once_both_succeed_and_leave_no_temporary_f
     from stable_baselines3 import PPO
 
     model = PPO.load(str(tiny_policy / "model.zip"), device="cpu")
-    venv = rl._make_vec_env(TINY)
+    venv = training.make_vec_env(TINY)
     try:
         with ThreadPoolExecutor(2) as pool:
-            futures = [pool.submit(rl._save_policy, tmp_path, model, venv, TINY, 1.0, pd.DataFrame({"a": [1]}))
+            futures = [pool.submit(training.save_policy, tmp_path, model, venv, TINY, 1.0, pd.DataFrame({"a": [1]}))
                        for _ in range(4)]
             for f in futures:
                 f.result()
@@ -200,6 +224,7 @@ BAD = {
     "entropy negative": ({"ent_coef": -0.01}, ValueError, "ent_coef"),
     "seed negative": ({"seed": -1}, ValueError, "seed"),
     "threads zero": ({"torch_threads": 0}, ValueError, "torch_threads"),
+    "update threads negative": ({"update_threads": -1}, ValueError, "update_threads"),
     "empty net": ({"net_arch": ()}, ValueError, "net_arch"),
     "net of floats": ({"net_arch": (64.0, 64)}, ValueError, "net_arch"),
     "env not a config": ({"env": "flat"}, TypeError, "env"),
@@ -227,7 +252,20 @@ def test_bench_train_prints_the_ratio_last():
     # One measurement per vectorized env, side by side, then the speedup of the second over the first.
     assert sum(line.startswith("raw vec-env steps/s") for line in lines) == 2
     assert sum(line.startswith("PPO training env steps/s") for line in lines) == 2
-    assert any(re.fullmatch(r"training speedup batched/workers: \d+\.\d\d", line) for line in lines)
+    assert any(re.fullmatch(r"training speedup tuned batched/tuned workers: \d+\.\d\d", line) for line in lines)
+    assert sum(bool(re.fullmatch(r"of its wall time: rollouts \d+\.\d s, policy updates \d+\.\d s", line))
+               for line in lines) == 2
+
+
+def test_bench_train_compares_presets_side_by_side():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
+                          "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64",
+                          "--vec-env", "batched", "--preset", "tuned,wide"],
+                         capture_output=True, text=True, timeout=180, check=True)
+    lines = [line.strip() for line in out.stdout.strip().splitlines()]
+    assert [line.split(":")[0] for line in lines if line.startswith("preset ")] == ["preset tuned", "preset wide"]
+    assert any("update threads 0" in line for line in lines if line.startswith("preset wide"))
+    assert any(re.fullmatch(r"training speedup wide batched/tuned batched: \d+\.\d\d", line) for line in lines)
 
 
 def test_bench_train_rejects_an_unknown_vec_env():

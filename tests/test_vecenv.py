@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from go1study import env as go1env
-from go1study import rl
+from go1study import rl, training
 from go1study.vecenv import _spin, split
 
 #: Short episodes and strong pushes, so that envs terminate and truncate (and auto-reset) within the test.
@@ -50,8 +50,8 @@ def test_split_rejects_impossible_counts(n_envs, n_workers):
 
 
 def test_worker_count_defaults_to_one_per_core_capped_by_the_envs():
-    assert rl.worker_count(dataclasses.replace(CFG, n_workers=3)) == 3
-    assert 1 <= rl.worker_count(dataclasses.replace(CFG, n_workers=0)) <= CFG.n_envs
+    assert training.worker_count(dataclasses.replace(CFG, n_workers=3)) == 3
+    assert 1 <= training.worker_count(dataclasses.replace(CFG, n_workers=0)) <= CFG.n_envs
 
 
 def test_bad_worker_count_names_the_field():
@@ -61,8 +61,8 @@ def test_bad_worker_count_names_the_field():
 
 @pytest.fixture(scope="module")
 def pair():
-    dummy = rl._make_vec_env(CFG)
-    workers = rl._make_vec_env(dataclasses.replace(CFG, vec_env="workers", n_workers=2))
+    dummy = training.make_vec_env(CFG)
+    workers = training.make_vec_env(dataclasses.replace(CFG, vec_env="workers", n_workers=2))
     yield dummy, workers
     dummy.close()
     workers.close()
@@ -120,9 +120,9 @@ def test_a_script_without_a_main_guard_gets_told_how_to_fix_it(tmp_path):
     import sys
 
     script = tmp_path / "unguarded.py"
-    script.write_text("import dataclasses\nfrom go1study import rl\n"
+    script.write_text("import dataclasses\nfrom go1study import rl, training\n"
                       "cfg = dataclasses.replace(rl.tuned(), n_envs=2, vec_env='workers', n_workers=2)\n"
-                      "rl._make_vec_env(cfg)\n")
+                      "training.make_vec_env(cfg)\n")
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.returncode != 0
     last = out.stderr.strip().splitlines()[-1]

@@ -367,4 +367,7 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # Run the imported module's main, so that its PPOConfig is the one go1study.training checks for.
+    from go1study.rl import main as _main
+
+    _main()

@@ -272,3 +272,10 @@ def test_bench_train_rejects_an_unknown_vec_env():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
                           "--vec-env", "dummy,ray"], capture_output=True, text=True, timeout=60)
     assert out.returncode != 0 and "'ray'" in out.stderr and "dummy, workers, batched, subproc" in out.stderr
+
+
+def test_the_training_command_line_writes_a_policy(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "go1study.rl", "train", "--preset", "fast", "--timesteps", "512",
+                          "--out", str(tmp_path / "p")], capture_output=True, text=True, timeout=180)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert rl.load_config(tmp_path / "p") == dataclasses.replace(rl.fast(), total_timesteps=512)

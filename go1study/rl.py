@@ -151,16 +151,16 @@ def tuned() -> PPOConfig:
 
 
 def wide() -> PPOConfig:
-    """:func:`tuned` with each 4,096-step rollout collected from 64 envs × 64 steps instead of 16 × 256,
+    """:func:`tuned` with each 4,096-step rollout collected from 32 envs × 128 steps instead of 16 × 256,
     and the policy update on every core while the envs wait.
 
     The same samples per update, batches and epochs; the vectorized env's cost per call is paid for
-    64 envs at once, so training takes about two thirds of the wall time (timings:
+    twice the envs at once, so training takes about two thirds of the wall time (timings:
     ``benchmarks/bench_train.py``). Shorter segments bootstrap the return from the value function
     more often. A candidate for the study's recipe, evaluated beside it
-    (``python -m go1study.experiments.policies``).
+    (``python -m go1study.experiments.policies``); the variants tried: ``data/ablations/ppo_recipe.csv``.
     """
-    return dataclasses.replace(tuned(), n_envs=64, n_steps=64, update_threads=0)
+    return dataclasses.replace(tuned(), n_envs=32, n_steps=128, update_threads=0)
 
 
 def heading() -> PPOConfig:

@@ -124,6 +124,24 @@ PPO_RECIPE.append(_ppo(
     diag_pairs_fl_rr=0.81, diag_pairs_fr_rl=0.76, heldout_walks_n=10, heldout_walk_falls=0, heldout_push_n=40,
     heldout_push_falls=10, notes="the 4 failed pushes: 1 -x, 3 -y", commit="e52f26faeaf1"))
 
+# The same samples per update collected from more, shorter env segments (training wall time), chosen
+# on the learning curve alone: no trial seed was used.
+_CURVE = ("trained with go1study.rl.train (`python -m go1study.rl train --preset tuned` with the changed fields "
+          "applied), {steps} steps, seed {seed}, alone on 2 cores; judged by the wall time in its meta.json and the "
+          "last rollouts of its learning_curve.csv (episode reward and length), no trials run")
+PPO_RECIPE += [
+    {"variant": "rollouts from 64 envs x 64 steps, updates on both cores", "changed_fields":
+     "n_envs=64; n_steps=64; update_threads=0", "total_timesteps": 3_751_936, "seed": 0, "action": "mean",
+     "notes": "586 s to train, against 912 s for the shipped preset; its last rollouts: episode reward 1863 and "
+     "length 424 steps, against the preset's 3342 and 693 (the preset reached 1887 and 437 at 2e6 steps): it "
+     "learns far slower per step", "source": _CURVE.format(steps="3,751,936", seed=0), "commit": "f52492e0a697"},
+    {"variant": "rollouts from 32 envs x 128 steps, updates on both cores (rl.wide())", "changed_fields":
+     "n_envs=32; n_steps=128; update_threads=0", "total_timesteps": 3_751_936, "seed": 0, "action": "mean",
+     "notes": "631 s to train (rollouts 436 s, updates 195 s); its last rollouts: episode reward 3657 and length "
+     "769 steps; shipped as data/policies/ppo_wide (and _s1, _s2), evaluated on the evaluation seeds in "
+     "data/results/rl_policies.csv", "source": _CURVE.format(steps="3,751,936", seed=0), "commit": "c43a8c093964"},
+]
+
 
 # --------------------------------------------------------------------------------------
 # go1study.planner: variants of tuned() and refined()

@@ -146,7 +146,9 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # `python -m go1study.experiments.policies`). Beside the study's recipe `tuned` stand two others,
 # each with its own training seeds: `heading` (`rl.heading()`: the same recipe with a heading
 # penalty 20 times stronger, against the drift every `tuned` policy shows) and `randomized`
-# (`rl.randomized()`: trained on drawn physics and ground, the subject of notebook 11). Every
+# (`rl.randomized()`: trained on drawn physics and ground, the subject of notebook 11), and `wide`
+# (`rl.wide()`: the study's recipe with each rollout collected from 32 envs × 128 steps and the
+# policy update on both cores, which trains faster; `benchmarks/bench_train.py`). Every
 # policy also walks 20 s on the slippery floor and on uneven ground; the bars read the flat walks
 # and the pushes only.
 

@@ -1,4 +1,6 @@
-"""PPO (stable-baselines3) for ``go1study/Go1Walk-v0``: presets, training, loading, and the runner adapter.
+"""PPO (stable-baselines3) for ``go1study/Go1Walk-v0``: its config and presets, loading, and the runner adapter.
+
+Training itself is :mod:`go1study.training`; :func:`train` and ``python -m go1study.rl train`` call it.
 
 Presets (:data:`PRESETS`): :func:`paper`, the paper's stated hyperparameters (every other field
 stable-baselines3's default, listed explicitly); :func:`tuned`, the study's recipe (a trot-clock
@@ -155,8 +157,8 @@ def wide() -> PPOConfig:
     and the policy update on every core while the envs wait.
 
     The same samples per update, batches and epochs; the vectorized env's cost per call is paid for
-    twice the envs at once, so training takes about two thirds of the wall time (timings:
-    ``benchmarks/bench_train.py``). Shorter segments bootstrap the return from the value function
+    twice the envs at once, so training takes less wall time (measured side by side:
+    ``benchmarks/bench_train.py --preset tuned,wide``). Shorter segments bootstrap the return from the value function
     more often. A candidate for the study's recipe, evaluated beside it
     (``python -m go1study.experiments.policies``); the variants tried: ``data/ablations/ppo_recipe.csv``.
     """

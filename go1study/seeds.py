@@ -27,8 +27,8 @@ TUNING_SEEDS = range(0, FIRST_EVALUATION_SEED)
 #: The study's evaluation seeds in full mode (at least 10 per controller and condition).
 N_EVALUATION_SEEDS = 10
 #: Evaluation seeds of the 150 N push study, per controller and direction. Its response metrics
-#: come only from the pushes a controller survived, and the MPC falls to as many as half of the
-#: sideways pushes (``data/results/push_y.csv``), so 30 seeds leave at least 10 responses per side.
+#: come only from the pushes a controller survived; at 10 seeds the MPC fell to 5 of the 10 +y
+#: pushes, so the study walks 30 to leave at least 10 responses per side.
 N_PUSH_SEEDS = 30
 #: How many evaluation seeds fast mode uses (the same seeds, fewer of them).
 N_EVALUATION_SEEDS_FAST = 2

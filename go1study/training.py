@@ -48,7 +48,7 @@ def make_vec_env(cfg: rl.PPOConfig):
         else:
             cls = DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv
         venv = sb3_make_vec_env(go1env.Go1WalkEnv, n_envs=cfg.n_envs, seed=cfg.seed, vec_env_cls=cls,
-                            env_kwargs={"config": cfg.env}, vec_env_kwargs=kwargs)
+                                env_kwargs={"config": cfg.env}, vec_env_kwargs=kwargs)
     if cfg.normalize_obs or cfg.normalize_reward:
         venv = VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward,
                             gamma=cfg.gamma, clip_obs=10.0)

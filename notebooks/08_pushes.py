@@ -24,8 +24,8 @@
 # **How long it takes.** On a 2-core machine: 4 directions × 30 evaluation seeds (more than the
 # study's usual 10: the response metrics leave out the pushes that fell, and the MPC falls to about
 # a quarter of the sideways ones), each trial about 8 s (the push comes 4 to 6 s into the walk, then
-# 3 s are watched). The three PPO policies' 360 trials take about a minute; the MPC's 120 at about
-# 0.48× real time per worker, two at a time, most of the rest: **28 minutes** measured (1,673 s with
+# 3 s are watched). The three PPO policies' 360 trials took under 3 minutes; the MPC's 120, about
+# 11 s of wall time each with two at a time, most of the rest: **28 minutes** measured (1,673 s with
 # `GO1STUDY_EXECUTOR=processes` and an empty cache). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`): 1 seed, a push at about 0.5 s,
 # 1.5 s trials, a smaller planner (`planner.fast()`); well under a minute.
 

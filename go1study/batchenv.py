@@ -35,6 +35,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from go1study import env as go1env
 from go1study import model as go1
+from go1study import terrain
 from go1study._validate import check_int
 from go1study.gait import TROT_OFFSETS
 
@@ -315,21 +316,7 @@ class BatchedVecEnv(VecEnv):
 
     def _terrain_heights(self, xy: np.ndarray) -> np.ndarray:
         """:func:`go1study.model.terrain_height` at many points ``(..., 2)``."""
-        m = self.model
-        hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, go1.TERRAIN_NAME)
-        if hid < 0:
-            return np.zeros(xy.shape[:-1])
-        nrow, ncol = m.hfield_nrow[hid], m.hfield_ncol[hid]
-        sx, sy, top, _ = m.hfield_size[hid]
-        adr = m.hfield_adr[hid]
-        data = m.hfield_data[adr: adr + nrow * ncol].reshape(nrow, ncol)
-        cx, cy = go1._TERRAIN_CENTER[0], go1._TERRAIN_CENTER[1]
-        u = (xy[..., 0] - cx + sx) / (2 * sx) * (ncol - 1)
-        v = (xy[..., 1] - cy + sy) / (2 * sy) * (nrow - 1)
-        inside = (u >= 0) & (u <= ncol - 1) & (v >= 0) & (v <= nrow - 1)
-        ui = np.clip(np.round(u), 0, ncol - 1).astype(int)
-        vi = np.clip(np.round(v), 0, nrow - 1).astype(int)
-        return np.where(inside, data[vi, ui] * top, 0.0)
+        return terrain.ground_heights(self.model, xy[..., 0], xy[..., 1])
 
     def reward_terms(self, action: np.ndarray) -> dict[str, np.ndarray]:
         """:meth:`Go1WalkEnv.reward_terms` of every env: name -> ``(n_envs,)``, in the env's order.

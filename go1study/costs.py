@@ -23,6 +23,7 @@ import pandas as pd
 
 from go1study import gait
 from go1study import model as go1
+from go1study import terrain
 from go1study._validate import check_choice, check_positive, check_real
 
 NORMS = ("quadratic", "smooth_abs", "l2")
@@ -237,6 +238,26 @@ def _shin_clearance(b: RolloutBatch) -> np.ndarray:
     return np.maximum(b.params.shin_clearance_m - (shins - b.ground_z()), 0.0)
 
 
+def calf_bottom_heights(b: RolloutBatch) -> np.ndarray:
+    """(N, H, 4) height of the bottom of each lower calf capsule above the terrain under it (m).
+
+    The capsule's far end is a fixed combination of the knee, shin and foot sensors
+    (:attr:`go1study.model.Layout.calf_tip_weights`), so no extra sensor is needed."""
+    a, c = b.layout.calf_tip_weights
+    knees = b.legs("knee_pos")
+    tip = knees + a * (b.legs("shin_pos") - knees) + c * (b.feet_pos() - knees)
+    ground = terrain.ground_heights(b.layout.model, tip[..., 0], tip[..., 1])
+    return tip[..., 2] - b.layout.calf_radius_m - ground
+
+
+def _calf_clearance(b: RolloutBatch) -> np.ndarray:
+    # Measured from the real terrain, not from the lowest foot: a foot sinks centimetres into the
+    # ground in a fast strike at the 0.01 s step, and the capsule ends 4 cm above the foot centre,
+    # so a sunken foot under a leg stretched far from vertical lays the calf on the ground: the
+    # fall the feet-only planning model cannot see.
+    return np.maximum(b.params.calf_clearance_m - calf_bottom_heights(b), 0.0)
+
+
 def _control(b: RolloutBatch) -> np.ndarray:
     return b.ctrl - go1.HOME_JOINTS
 
@@ -263,6 +284,8 @@ RESIDUALS = {
                                     "across the heading (2, m)"),
     "knee_clearance": (_knee_clearance, "how far each knee is below knee_clearance_m above the ground (4, m)"),
     "shin_clearance": (_shin_clearance, "how far each lower shank is below shin_clearance_m above the ground (4, m)"),
+    "calf_clearance": (_calf_clearance, "how far each lower calf capsule's bottom is below calf_clearance_m "
+                                        "above the terrain under it (4, m)"),
     "control": (_control, "joint targets minus home (12, rad)"),
 }
 
@@ -338,6 +361,9 @@ class CostParams:
     """Largest shift of ``foot_placement``'s home offsets by ``foot_placement_gain_s`` (m)."""
     shin_clearance_m: float = 0.04
     """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
+    calf_clearance_m: float = 0.01
+    """Height of a lower calf capsule's bottom above the terrain below which ``calf_clearance``
+    costs (m); over a foot resting on the ground under a vertical calf it is about 0.03 m."""
     stance_width_m: float = 0.18
     """Lateral distance between the left and right feet of a pair below which ``stance_width`` costs
     (m); they stand 0.25 m apart at home and touch at about 0.04 m."""
@@ -347,6 +373,7 @@ class CostParams:
         check_real("CostParams.foot_placement_gain_s", self.foot_placement_gain_s, min_value=0.0)
         check_positive("CostParams.foot_placement_max_shift_m", self.foot_placement_max_shift_m)
         check_real("CostParams.stance_width_m", self.stance_width_m, min_value=0.0)
+        check_real("CostParams.calf_clearance_m", self.calf_clearance_m, min_value=0.0)
 
 
 @dataclass(frozen=True)

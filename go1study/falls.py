@@ -26,6 +26,7 @@ import pandas as pd
 from go1study import costs as costlib
 from go1study import gait
 from go1study import model as go1
+from go1study import terrain
 
 #: Thresholds of :func:`classify` (see its docstring).
 RULES = {
@@ -38,6 +39,15 @@ RULES = {
 }
 
 
+def _true_batch(records: dict[str, np.ndarray], params: costlib.CostParams, model_cfg: go1.ModelConfig,
+                layout: go1.Layout) -> costlib.RolloutBatch:
+    """The recorded true states as a one-candidate batch, for the planning cost's residuals."""
+    return costlib.RolloutBatch(
+        time=records["time"][None], qpos=records["qpos"][None], qvel=records["qvel"][None],
+        ctrl=records["ctrl"][None], sensordata=records["sensordata"][None], layout=layout, params=params,
+        kp=model_cfg.kp, kv=model_cfg.kv, torque_limits=model_cfg.torque_limits())
+
+
 def per_step_costs(records: dict[str, np.ndarray], cost: costlib.Cost, model_cfg: go1.ModelConfig,
                    layout: go1.Layout) -> pd.DataFrame:
     """The planning cost of each recorded true state, per term: one row per replan.
@@ -45,10 +55,7 @@ def per_step_costs(records: dict[str, np.ndarray], cost: costlib.Cost, model_cfg
     The states are the ones the planner replanned from, so with the replan period equal
     to the planning step they are the true trajectory at the planning step.
     """
-    batch = costlib.RolloutBatch(
-        time=records["time"][None], qpos=records["qpos"][None], qvel=records["qvel"][None],
-        ctrl=records["ctrl"][None], sensordata=records["sensordata"][None], layout=layout, params=cost.params,
-        kp=model_cfg.kp, kv=model_cfg.kv, torque_limits=model_cfg.torque_limits())
+    batch = _true_batch(records, cost.params, model_cfg, layout)
     out = {"t": records["time"]}
     total = np.zeros(len(records["time"]))
     for term in cost.terms:
@@ -58,6 +65,29 @@ def per_step_costs(records: dict[str, np.ndarray], cost: costlib.Cost, model_cfg
         total += c
     out["total"] = total
     return pd.DataFrame(out)
+
+
+def calf_log(records: dict[str, np.ndarray], model_cfg: go1.ModelConfig, layout: go1.Layout) -> pd.DataFrame:
+    """One row per replan and leg: how close the lower calf came to the ground, and what hid it.
+
+    Columns: ``t``, ``leg``; ``calf_bottom_m`` (the lower calf capsule's bottom above the terrain
+    under it: a calf on the ground is the paper's failure); ``foot_sink_m`` (how far the foot
+    sphere's bottom is below the terrain under it); ``shin_above_lowest_foot_m`` (what
+    ``shin_clearance`` measures: a point higher up the shank above the lowest foot's bottom, which
+    sinks with a sunken foot); ``calf_tilt_deg`` (the knee-to-foot line from vertical).
+    """
+    b = _true_batch(records, costlib.CostParams(), model_cfg, layout)
+    knees, feet = b.legs("knee_pos")[0], b.feet_pos()[0]
+    ground = terrain.ground_heights(layout.model, feet[..., 0], feet[..., 1])
+    axis = knees - feet
+    tilt = np.degrees(np.arccos(np.clip(axis[..., 2] / np.linalg.norm(axis, axis=-1), -1.0, 1.0)))
+    columns = {"calf_bottom_m": costlib.calf_bottom_heights(b)[0],
+               "foot_sink_m": ground - (feet[..., 2] - go1.FOOT_RADIUS_M),
+               "shin_above_lowest_foot_m": (b.legs("shin_pos")[..., 2] - b.ground_z())[0],
+               "calf_tilt_deg": tilt}
+    t = records["time"]
+    return pd.DataFrame({"t": np.repeat(t, 4), "leg": np.tile(go1.LEGS, len(t)),
+                         **{k: v.reshape(-1) for k, v in columns.items()}})
 
 
 def plan_log(records: dict[str, np.ndarray], cost: costlib.Cost, *, horizon_steps: int,

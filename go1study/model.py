@@ -427,6 +427,32 @@ class Layout:
         return table | table.T
 
     @cached_property
+    def calf_tip_weights(self) -> tuple[float, float]:
+        """``(a, b)`` with calf tip = knee + a·(shin − knee) + b·(foot − knee): the lower calf
+        capsule's far end (its lowest point below a standing leg) from the knee, shin and foot
+        position sensors, solved in the calf's frame of the compiled model (legs are alike)."""
+        m = self.model
+        calf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_calf")
+        ends = []
+        for g in np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE)):
+            axis = np.zeros(9)
+            mujoco.mju_quat2Mat(axis, m.geom_quat[g])
+            ends += [m.geom_pos[g] + sign * m.geom_size[g][1] * axis.reshape(3, 3)[:, 2] for sign in (1, -1)]
+        tip = max(ends, key=np.linalg.norm)
+        shin = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"shin_{LEGS[0]}")]
+        foot = m.body_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_foot")]
+        a, b = np.linalg.solve(np.array([[shin[0], foot[0]], [shin[2], foot[2]]]), tip[[0, 2]])
+        return float(a), float(b)
+
+    @cached_property
+    def calf_radius_m(self) -> float:
+        """Radius of the lower calf capsules."""
+        m = self.model
+        calf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_calf")
+        caps = np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE))
+        return float(m.geom_size[caps, 0].max())
+
+    @cached_property
     def foot_pos_sensors(self) -> list[slice]:
         return [self.sensor(f"foot_pos_{leg}") for leg in LEGS]
 

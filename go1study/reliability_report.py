@@ -18,6 +18,7 @@ from go1study import model as go1
 from go1study import planner as plannerlib
 from go1study.io import atomic_write_text, config_to_dict
 from go1study.paths import DATA_DIR
+from go1study.planner.config import CALF_CLEARANCE_WEIGHT
 from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
 
 
@@ -190,11 +191,15 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second;
     ``_sw`` adds ``stance_width`` (weight :data:`STANCE_WIDTH_WEIGHT`: the left and right feet kept
     apart, where the feet-only planning model let them cross and strike each other), and ``_hd3``
-    weighs the heading term 3 times."""
+    weighs the heading term 3 times; ``_cc`` adds ``calf_clearance`` (weight
+    :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`, 3 cm: the lower calves kept off the
+    terrain, where a foot sunk into the ground let a calf touch it unseen: :func:`go1study.planner.study`),
+    and ``_cc_v2`` also weighs the velocity term twice."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
     sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
+    cc = fp20.with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT).with_params(calf_clearance_m=0.03)
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
@@ -210,6 +215,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_raibert": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
         "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=fp20),
         "tuned_fp20_sw": dataclasses.replace(tuned, cost=sw),
+        "tuned_fp20_cc": dataclasses.replace(tuned, cost=cc),
+        "tuned_fp20_cc_v2": dataclasses.replace(tuned, cost=cc.with_weight("velocity", 2.0)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),

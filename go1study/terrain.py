@@ -53,15 +53,22 @@ def terrain_data(cfg, nrow: int, ncol: int) -> np.ndarray:
 
 def terrain_height(model: mujoco.MjModel, x: float, y: float) -> float:
     """Ground height (m) of the model at world ``(x, y)``: 0 outside the heightfield."""
+    return float(ground_heights(model, np.asarray(x, float), np.asarray(y, float)))
+
+
+def ground_heights(model: mujoco.MjModel, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Ground heights (m) at world points ``(x, y)`` (arrays of one shape): the nearest cell of
+    the heightfield, 0 outside it and in scenes without one (flat, slippery)."""
     hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, TERRAIN_NAME)
     if hid < 0:
-        return 0.0
+        return np.zeros(np.broadcast(x, y).shape)
     nrow, ncol = model.hfield_nrow[hid], model.hfield_ncol[hid]
     sx, sy, top, _ = model.hfield_size[hid]
     adr = model.hfield_adr[hid]
     data = model.hfield_data[adr: adr + nrow * ncol].reshape(nrow, ncol)
     u = (x - _TERRAIN_CENTER[0] + sx) / (2 * sx) * (ncol - 1)
     v = (y - _TERRAIN_CENTER[1] + sy) / (2 * sy) * (nrow - 1)
-    if not (0 <= u <= ncol - 1 and 0 <= v <= nrow - 1):
-        return 0.0
-    return float(data[int(round(v)), int(round(u))] * top)
+    inside = (u >= 0) & (u <= ncol - 1) & (v >= 0) & (v <= nrow - 1)
+    ui = np.clip(np.rint(u), 0, ncol - 1).astype(int)
+    vi = np.clip(np.rint(v), 0, nrow - 1).astype(int)
+    return np.where(inside, data[vi, ui] * top, 0.0)

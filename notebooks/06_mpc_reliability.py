@@ -37,14 +37,17 @@ FAST = fastmode.is_fast()
 RERUN = fastmode.pick(False, True)
 #: The fall looked at in detail: the planner before this notebook's changes, on a tuning seed.
 FALL_PRESET, FALL_SEED = "tuned", fastmode.pick(1, 0)
+#: A fall of the planner with foot placement (the study's before the calf term), on a tuning seed.
+CALF_PLANNER, CALF_SEED = "tuned_fp20", fastmode.pick(4, 0)
 #: Evaluation seeds of the bars, and tuning seeds of the compute curve.
 EVAL_SEEDS = seeds.evaluation_seeds()
 CURVE_SEEDS = fastmode.pick((1, 2, 3), (1,))
 #: The compute curve's trials: 60 s flat walks and the lateral pushes.
 CURVE_CONDITIONS = fastmode.pick(("flat_60s", "push_+y", "push_-y"), ("flat_60s", "push_+y"))
 #: Pairs of curve planners whose flat-walk fall rates are put to a test (falls per minute walked).
-RATE_PAIRS = fastmode.pick((("tuned_fp20_sw", "tuned_fp20"), ("tuned_fp20_sw_v3_hd3_ramp1", "tuned_fp20"),
-                            ("tuned_fp20", "tuned")), (("tuned_fp20", "tuned"),))
+RATE_PAIRS = fastmode.pick((("tuned_fp20_cc", "tuned_fp20"), ("tuned_fp20_sw", "tuned_fp20"),
+                            ("tuned_fp20_sw_v3_hd3_ramp1", "tuned_fp20"), ("tuned_fp20", "tuned")),
+                           (("tuned_fp20", "tuned"),))
 #: Video frame rate and size in pixels (width, height).
 VIDEO_FPS = fastmode.pick(25, 5)
 VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
@@ -58,7 +61,8 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from go1study import experiments, falls, planner, reliability
+from go1study import costs, experiments, falls, planner, reliability
+from go1study import model as go1
 from go1study import reliability_report as report
 
 pd.set_option("display.max_colwidth", 80)
@@ -158,6 +162,52 @@ if fall.fall is not None:
     frames = experiments.video(fall.trajectory, fps=VIDEO_FPS, width=VIDEO_SIZE[0], height=VIDEO_SIZE[1],
                                start_s=max(0.0, t_end - 2.0), duration_s=2.2)
     media.show_video(frames, fps=VIDEO_FPS)
+
+# %% [markdown]
+# ### A calf on the ground beside a sunken foot
+#
+# With `foot_placement` in the cost (`tuned_fp20`, the study's planner before the last change
+# below), most falls left were classed `unforeseen` or `model_mismatch` at small roll and pitch, and
+# the geom that touched was a lower calf. `falls.calf_log` reads, from the recorded true states,
+# how close each lower calf's capsule came to the ground, how far each foot had sunk into it, and
+# what the cost's `shin_clearance` term measured (a point higher up the shank, above the *lowest
+# foot's* bottom) in the last second of one such fall:
+
+# %%
+calf_fall = reliability.recorded_trial(report.curve_planners()[CALF_PLANNER], "flat_60s", CALF_SEED, TRIALS,
+                                       stop_on_failure=True)
+calf = falls.calf_log(calf_fall.records, calf_fall.scenario.model, go1.Layout(go1.make_model(calf_fall.scenario.scene)))
+if calf_fall.fall is None:
+    print(f"{CALF_PLANNER} seed {CALF_SEED}: no fall in {calf_fall.trajectory.meta['sim_time_s']:.1f} s")
+else:
+    t_fall = calf_fall.fall["failure_time_s"]
+    leg = str(calf_fall.fall["geom_body"]).split("_")[0]
+    print(f"{CALF_PLANNER} seed {CALF_SEED}: fell at {t_fall:.2f} s, {calf_fall.fall['geom_body']} on the ground")
+    last = calf[(calf["t"] >= t_fall - 1.0) & (calf["leg"] == leg)]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.5), sharex=True)
+    for ax, col, label in zip(axes, ["calf_bottom_m", "foot_sink_m", "shin_above_lowest_foot_m"],
+                              ["lower calf's bottom above the ground (cm)", "foot sunk into the ground (cm)",
+                               "what shin_clearance measures (cm)"]):
+        ax.plot(last["t"], 100 * last[col])
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(label)
+    axes[0].axhline(0.0, color="0.3", lw=1)
+    axes[2].axhline(100 * costs.CostParams().shin_clearance_m, color="C3", lw=1, ls="--")
+    fig.suptitle(f"The {leg} leg in the second before the fall")
+    fig.tight_layout()
+    plt.show()
+    display(calf[(calf["t"] >= t_fall - 0.05)].round(3))
+
+# %% [markdown]
+# The foot hit the ground fast enough to sink centimetres into it within one 0.01 s step (the
+# contact acts only once the sphere is inside the floor), and the leg was stretched far from
+# vertical, so the lower calf, which ends 4 cm above the foot's centre, lay on the ground: the
+# paper's failure. The planning model keeps only the feet's contacts, so the calf's contact
+# costs nothing there, and the one term that could see it measured from the lowest foot, which
+# had sunk too. `calf_clearance` measures the calf's bottom from the terrain under it (the
+# heightfield on uneven ground) and costs it within 3 cm; the `_cc` planners of the curve below
+# add it, and `_cc_v2` (the study's planner) also weighs the velocity term twice, because the
+# walker with the stride held in was slower than the command.
 
 # %% [markdown]
 # ## Falls against compute

@@ -17,7 +17,7 @@ N, H = 2, 3
 #: Residual dimension of each term (what RESIDUALS' descriptions promise).
 DIMS = {"upright": 3, "height": 1, "gait": 4, "balance": 2, "contact_schedule": 4, "effort": 12, "posture": 12,
         "velocity": 2, "velocity_paper": 2, "heading": 2, "lateral": 1, "knee_clearance": 4, "shin_clearance": 4,
-        "control": 12, "foot_placement": 8, "yaw_rate": 1, "stance_width": 2}
+        "control": 12, "foot_placement": 8, "yaw_rate": 1, "stance_width": 2, "calf_clearance": 4}
 
 
 @pytest.fixture(scope="module")
@@ -166,6 +166,64 @@ def test_knee_clearance_grows_as_a_knee_drops(layout):
     ground = 0.05 - go1.FOOT_RADIUS_M
     r = residual("knee_clearance", b)[0, 0]
     np.testing.assert_allclose(r, [0.08 - (0.05 - ground), 0.0, 0.0, 0.0])
+
+
+def test_calf_tip_weights_give_the_lower_calf_capsule_end_in_any_pose():
+    m = go1.make_model("flat")
+    d = mujoco.MjData(m)
+    go1.reset_to_home(m, d)
+    d.qpos[7:19] += np.random.default_rng(0).uniform(-0.6, 0.6, 12)
+    mujoco.mj_forward(m, d)
+    lay = go1.Layout(m)
+    a, c = lay.calf_tip_weights
+    for leg in go1.LEGS:
+        calf = m.body(f"{leg}_calf").id
+        ends = []
+        for g in np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE)):
+            axis = d.geom_xmat[g].reshape(3, 3)[:, 2]
+            ends += [d.geom_xpos[g] + s * m.geom_size[g][1] * axis for s in (1, -1)]
+        tip = max(ends, key=lambda e: np.linalg.norm(e - d.xpos[calf]))
+        k, sh, f = (d.sensordata[lay.sensor(f"{name}_{leg}")] for name in ("knee_pos", "shin_pos", "foot_pos"))
+        np.testing.assert_allclose(k + a * (sh - k) + c * (f - k), tip, atol=1e-9)
+    assert lay.calf_radius_m == pytest.approx(0.01)
+
+
+def _calf_batch(layout, tip_z: float, *, sunk_foot_z: float = 0.05):
+    # Knee, shin and foot on one vertical line: the tip is then at knee + (a + c)·(foot − knee)
+    # only if the shin is on that line too; put it there and solve for the foot.
+    a, c = layout.calf_tip_weights
+    knee_z = 0.2
+    foot_z = knee_z + (tip_z - knee_z) / (a * 0.15 / 0.213 + c)
+    shin_z = knee_z + 0.15 / 0.213 * (foot_z - knee_z)
+    return make_batch(layout, knee_pos_FL=(0, 0, knee_z), shin_pos_FL=(0, 0, shin_z), foot_pos_FL=(0, 0, foot_z),
+                      **{f"knee_pos_{leg}": (0, 0, 0.5) for leg in go1.LEGS[1:]},
+                      **{f"shin_pos_{leg}": (0, 0, 0.5) for leg in go1.LEGS[1:]},
+                      foot_pos_FR=(0, 0, sunk_foot_z), foot_pos_RL=(0, 0, 0.5), foot_pos_RR=(0, 0, 0.5))
+
+
+def test_calf_clearance_measures_from_the_terrain_not_the_lowest_foot(layout):
+    clear = costs.CostParams().calf_clearance_m
+    r = residual("calf_clearance", _calf_batch(layout, tip_z=0.015))[0, 0]
+    np.testing.assert_allclose(r, [clear - (0.015 - layout.calf_radius_m), 0.0, 0.0, 0.0], atol=1e-12)
+    # Another foot sunk 3 cm into the floor does not move the ground the calf is measured from.
+    r_sunk = residual("calf_clearance", _calf_batch(layout, tip_z=0.015, sunk_foot_z=-0.03))[0, 0]
+    np.testing.assert_allclose(r_sunk, r, atol=1e-12)
+    assert residual("calf_clearance", _calf_batch(layout, tip_z=0.05))[0, 0, 0] == 0.0
+
+
+def test_calf_clearance_subtracts_the_heightfield_under_the_tip():
+    model = go1.make_model(go1.scene("uneven", terrain_seed=3))
+    lay = go1.Layout(model)
+    x, y = 4.0, 0.5
+    ground = go1.terrain_height(model, x, y)
+    assert ground > 0.005
+    b = _calf_batch(lay, tip_z=0.02)
+    for name in ("knee_pos_FL", "shin_pos_FL", "foot_pos_FL"):
+        b.sensordata[..., lay.sensor(name)][..., :2] = (x, y)
+    b = dataclasses.replace(b)
+    clear = costs.CostParams().calf_clearance_m
+    np.testing.assert_allclose(residual("calf_clearance", b)[0, 0, 0],
+                               max(clear - (0.02 - lay.calf_radius_m - ground), 0.0), atol=1e-12)
 
 
 def test_stance_width_costs_feet_closer_than_the_width_across_the_heading(layout):

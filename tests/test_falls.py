@@ -132,3 +132,41 @@ def test_leg_contacts_see_one_leg_against_another():
     crossed[lay.joint_qpos[go1.JOINT_NAMES.index("RR_hip_joint")]] = 0.8
     rec = {"time": np.array([0.0, 0.01]), "qpos": np.stack([home, crossed])}
     np.testing.assert_array_equal(falls.leg_contacts(rec, model), [False, True])
+
+
+def test_calf_log_reads_a_sunken_foot_and_a_low_calf_from_the_recorded_states():
+    import mujoco
+
+    model = compiled("flat")
+    data = mujoco.MjData(model)
+    go1.reset_to_home(model, data)
+    lay = go1.Layout(model)
+    records = {k: [] for k in ("time", "qpos", "qvel", "ctrl", "sensordata")}
+    home_z = float(data.qpos[2])
+    for k, drop in enumerate((0.0, 0.03)):  # standing, then the whole robot 3 cm lower: feet in the floor
+        data.qpos[2] = home_z - drop
+        mujoco.mj_forward(model, data)
+        for key, value in (("time", 0.01 * k), ("qpos", data.qpos), ("qvel", data.qvel), ("ctrl", data.ctrl),
+                           ("sensordata", data.sensordata)):
+            records[key].append(np.array(value, copy=True))
+    records = {k: np.array(v) for k, v in records.items()}
+    log = falls.calf_log(records, go1.ModelConfig(), lay)
+    assert list(log.columns) == ["t", "leg", "calf_bottom_m", "foot_sink_m", "shin_above_lowest_foot_m",
+                                 "calf_tilt_deg"]
+    assert len(log) == 8 and list(log["leg"][:4]) == list(go1.LEGS)
+    first, second = log[log["t"] == 0.0].reset_index(), log[log["t"] == 0.01].reset_index()
+    # Lowering by 3 cm sinks every foot and every calf bottom by 3 cm...
+    np.testing.assert_allclose(second["foot_sink_m"] - first["foot_sink_m"], 0.03, atol=1e-9)
+    np.testing.assert_allclose(first["calf_bottom_m"] - second["calf_bottom_m"], 0.03, atol=1e-9)
+    # ...while the shin measured from the lowest foot does not move: that estimate sinks with the feet.
+    np.testing.assert_allclose(second["shin_above_lowest_foot_m"], first["shin_above_lowest_foot_m"], atol=1e-9)
+    # The calf bottom is the capsule's lowest point above the floor, from MuJoCo's own geometry.
+    for i, leg in enumerate(go1.LEGS):
+        calf = model.body(f"{leg}_calf").id
+        caps = np.flatnonzero((model.geom_bodyid == calf) & (model.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE))
+        ends = [data.geom_xpos[g] + s * model.geom_size[g][1] * data.geom_xmat[g].reshape(3, 3)[:, 2]
+                for g in caps for s in (1, -1)]
+        tip = max(ends, key=lambda e: np.linalg.norm(e - data.xpos[calf]))
+        assert second["calf_bottom_m"][i] == pytest.approx(tip[2] - 0.01, abs=1e-9)
+        line = data.xpos[calf] - data.xpos[model.body(f"{leg}_foot").id]
+        assert second["calf_tilt_deg"][i] == pytest.approx(np.degrees(np.arccos(line[2] / np.linalg.norm(line))))

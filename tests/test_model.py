@@ -118,6 +118,26 @@ def test_uneven_amplitude_is_honoured(amplitude_m):
     assert go1.terrain_height(model, 0.3, 0.2) == 0.0
 
 
+def test_ground_heights_match_the_heightfield_surface_that_mujoco_collides_with():
+    from go1study import terrain
+
+    model = go1.make_model(go1.scene("uneven", terrain_seed=5))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(1, 20, (50, 2)), rng.uniform(-3.5, 3.5, (50, 2))  # away from the robot at the origin
+    heights = terrain.ground_heights(model, x, y)
+    assert heights.shape == (50, 2) and heights.max() > 0.02
+    # A ray cast straight down onto the ground.
+    hit = np.zeros(1, np.int32)
+    surface = np.vectorize(lambda a, b: 1.0 - mujoco.mj_ray(model, data, np.array([a, b, 1.0]),
+                                                             np.array([0.0, 0.0, -1.0]), None, 1, -1, hit))(x, y)
+    # The nearest cell of a 5 cm grid, against MuJoCo's triangulated surface between cells.
+    np.testing.assert_allclose(heights, surface, atol=0.002)
+    assert go1.terrain_height(model, x[0, 0], y[0, 0]) == heights[0, 0]
+    assert not terrain.ground_heights(compiled("flat"), x, y).any()
+
+
 def test_flat_and_slippery_scenes_have_no_heightfield():
     assert compiled("flat").nhfield == 0 and compiled("slippery").nhfield == 0
     assert go1.terrain_height(compiled("flat"), 1.0, 1.0) == 0.0

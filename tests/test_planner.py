@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from go1study import costs
 from go1study import model as go1
 from go1study import paths, runner
 from go1study import planner as plannerlib
@@ -539,3 +540,27 @@ def test_goal_ramp_raises_the_velocity_goal_over_its_time():
 def test_bad_goal_ramp_names_the_field(ramp):
     with pytest.raises(ValueError, match="PlannerConfig.goal_ramp_s"):
         dataclasses.replace(TINY, goal_ramp_s=ramp)
+
+
+def test_the_study_cost_sees_a_calf_on_the_ground_that_the_clearance_terms_of_walking_miss():
+    # The robot at home, 4 cm lower: every foot deep in the floor and the lower calves touching it.
+    model = go1.make_model("flat")
+    data = mujoco.MjData(model)
+    go1.reset_to_home(model, data)
+    data.qpos[2] -= 0.04
+    mujoco.mj_forward(model, data)
+    layout = go1.Layout(model)
+    assert "calf" in (go1.non_foot_ground_contact(layout, data) or "")  # the simulation's failure
+    mc = go1.ModelConfig()
+
+    def term_costs(cost):
+        batch = costs.RolloutBatch(time=np.zeros((1, 1)), qpos=data.qpos[None, None].copy(),
+                                   qvel=data.qvel[None, None].copy(), ctrl=data.ctrl[None, None].copy(),
+                                   sensordata=data.sensordata[None, None].copy(), layout=layout, params=cost.params,
+                                   kp=mc.kp, kv=mc.kv, torque_limits=mc.torque_limits())
+        return cost.breakdown(batch).set_index("term")["cost"]
+
+    walking = term_costs(costs.walking())
+    assert walking["knee_clearance"] == 0.0 and walking["shin_clearance"] == 0.0
+    study = term_costs(plannerlib.study().cost)
+    assert study["calf_clearance"] > 0.0

@@ -200,12 +200,25 @@ def fast() -> PlannerConfig:
 
 
 def study() -> PlannerConfig:
-    """The study's MPC, used by every comparison notebook: :func:`tuned` with ``foot_placement``
-    (weight 20, free within 6 cm of the home offset: a trot's stride) in its cost, which keeps the
-    feet under the hips; the falls of :func:`tuned` came with trailing hind legs and legs striking
-    each other. Plain predictive sampling, one round per replan; chosen in
-    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv``."""
-    return dataclasses.replace(tuned(), cost=costlib.walking().with_weight("foot_placement", 20.0))
+    """The study's MPC, used by every comparison notebook: :func:`tuned` with two cost terms more.
+
+    * ``foot_placement`` (weight 20, free within 6 cm of the home offset: a trot's stride) keeps
+      the feet under the hips; the falls of :func:`tuned` came with trailing legs and legs
+      striking each other.
+    * ``calf_clearance`` (weight :data:`CALF_CLEARANCE_WEIGHT`, 3 cm) keeps the bottom of each
+      lower calf off the terrain: the falls left after that were a calf laid on the ground beside
+      a foot sunk centimetres deep, which the feet-only planning model cannot see.
+
+    Plain predictive sampling, one round per replan; chosen in ``notebooks/06_mpc_reliability.py``
+    from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
+    cost = (costlib.walking().with_weight("foot_placement", 20.0)
+            .with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT).with_params(calf_clearance_m=0.03))
+    return dataclasses.replace(tuned(), cost=cost)
+
+
+#: Weight of ``calf_clearance`` in :func:`study`: three times the knee and shin clearance terms',
+#: which a calf on the ground beside a sunken foot slipped past.
+CALF_CLEARANCE_WEIGHT = 3000.0
 
 
 PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study}

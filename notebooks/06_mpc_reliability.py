@@ -299,7 +299,7 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   long walk, and three tuning seeds are too few to choose between them: they are the next
 #   candidates for the evaluation seeds, not the study's planner yet. A first-second ramp of the
 #   velocity goal (`_ramp1`) removes the start-up fall of seed 3 and nothing else.
-# * **Three seeds rank nothing.** The study's planner (`tuned_fp20`) and `_sw`, which adds
+# * **Three seeds rank nothing.** The planner with foot placement (`tuned_fp20`) and `_sw`, which adds
 #   `stance_width` (the left and right feet kept 18 cm apart: in the falls of `tuned_fp20` on the
 #   evaluation seeds the two hind or the two front feet struck each other), each walked 19 tuning
 #   seeds. `_sw` ends the feet's strikes and looked better on seeds 1–6 (2 falls against 4), yet
@@ -307,13 +307,22 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   planner falls about once per two minutes walked, 0.47 per minute [0.19, 0.98]; the bar of no
 #   fall in ten 60 s walks needs a rate several times lower. `_sw_v3_hd3_ramp1` (velocity and
 #   heading weighed 3 times, a 1 s ramp) and the same over 0.4 s (`_h4`) walked 6 tuning seeds
-#   each: they track the command better, and their fall rates' intervals overlap the study
-#   planner's. None of these changes is the study's planner.
+#   each: they track the command better, and their fall rates' intervals overlap
+#   `tuned_fp20`'s. None of these changes is the study's planner.
+# * **A calf on the ground beside a sunken foot was most of the rest.** `_cc` adds
+#   `calf_clearance` (the section above) and nothing else: on tuning seeds 1–6 none of its 6 walks
+#   and none of its 12 lateral pushes fell, where `tuned_fp20` fell in 4 of the same 6 walks
+#   (seeds 3–6) and in 3 of its 6 pushes (seeds 1–3). Its walks are a little slower than the
+#   command (mean vx about 0.45 m/s); `_cc_v2` asks for speed with the velocity term weighed twice,
+#   tracks better (about 0.48) and falls again (1 of 6 walks, 3 of 12 pushes). The study's planner
+#   is `_cc`: `planner.study()`. Its fall rate per minute walked is in the tables above, and its
+#   bars are below.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
 #
-# `planner.study()` is the preset the study's comparison notebooks use. Its bars are measured on
+# `planner.study()` (`tuned_fp20_cc` of the curve) is the preset the study's comparison notebooks
+# use. Its bars are measured on
 # the evaluation seeds 100–109, which no tuning run saw: 60 s walks on flat ground, the paper's
 # four 150 N × 0.2 s pushes (push time from the seed, 3 s watched after), and 20 s walks on
 # slippery and on uneven ground (each uneven trial on a heightfield drawn from its own seed).
@@ -329,6 +338,15 @@ report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n",
 
 # %%
 report.bars(study_trials, "study", TRIALS)
+
+# %% [markdown]
+# What the bars say, read from the two tables above: 1 of the 10 walks fell (seed 107, at 38 s, a
+# calf on the ground after the legs had touched each other) and 3 of the 40 pushes (two along +y
+# and one along −y, the trunk or a hip on the ground after the legs touched): both fall bars are
+# missed, by one walk and by two pushes, and every fall left is one of legs striking each other.
+# The walks are slower than the command (mean vx 0.43–0.45 m/s), and after a push the planner
+# brings vx back within 0.1 m/s of the command in 2–3 s, so it met the 2 s recovery bar in only 2
+# of the 40. On slippery ground no walk fell, on uneven ground 1 of 10.
 
 # %% [markdown]
 # ## Try it

@@ -194,7 +194,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     weighs the heading term 3 times; ``_cc`` adds ``calf_clearance`` (weight
     :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`, 3 cm: the lower calves kept off the
     terrain, where a foot sunk into the ground let a calf touch it unseen: :func:`go1study.planner.study`),
-    and ``_cc_v2`` also weighs the velocity term twice."""
+    and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -217,6 +217,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_sw": dataclasses.replace(tuned, cost=sw),
         "tuned_fp20_cc": dataclasses.replace(tuned, cost=cc),
         "tuned_fp20_cc_v2": dataclasses.replace(tuned, cost=cc.with_weight("velocity", 2.0)),
+        "tuned_fp20_cc_sw": dataclasses.replace(tuned, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),

@@ -314,8 +314,10 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   and none of its 12 lateral pushes fell, where `tuned_fp20` fell in 4 of the same 6 walks
 #   (seeds 3–6) and in 3 of its 6 pushes (seeds 1–3). Its walks are a little slower than the
 #   command (mean vx about 0.45 m/s); `_cc_v2` asks for speed with the velocity term weighed twice,
-#   tracks better (about 0.48) and falls again (1 of 6 walks, 3 of 12 pushes). The study's planner
-#   is `_cc`: `planner.study()`. Its fall rate per minute walked is in the tables above, and its
+#   tracks better (about 0.48) and falls again (1 of 6 walks, 3 of 12 pushes). `_cc_sw` adds
+#   `stance_width` too: the legs then almost never touch (in under 0.1 % of the replans against
+#   about 1.5 %), but it walks slower still (about 0.42–0.43 m/s) and fell in 1 of its 12 pushes.
+#   The study's planner is `_cc`: `planner.study()`. Its fall rate per minute walked is in the tables above, and its
 #   bars are below.
 
 # %% [markdown]

@@ -361,9 +361,9 @@ class CostParams:
     """Largest shift of ``foot_placement``'s home offsets by ``foot_placement_gain_s`` (m)."""
     shin_clearance_m: float = 0.04
     """Lower-shank height above the ground below which ``shin_clearance`` costs (m)."""
-    calf_clearance_m: float = 0.01
+    calf_clearance_m: float = 0.03
     """Height of a lower calf capsule's bottom above the terrain below which ``calf_clearance``
-    costs (m); over a foot resting on the ground under a vertical calf it is about 0.03 m."""
+    costs (m); standing at home, after the feet have settled, it is about 0.04 m."""
     stance_width_m: float = 0.18
     """Lateral distance between the left and right feet of a pair below which ``stance_width`` costs
     (m); they stand 0.25 m apart at home and touch at about 0.04 m."""

@@ -427,14 +427,20 @@ class Layout:
         return table | table.T
 
     @cached_property
+    def calf_capsules(self) -> np.ndarray:
+        """Geom ids of the collision capsules of the first leg's calf (legs are alike)."""
+        m = self.model
+        calf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_calf")
+        return np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE))
+
+    @cached_property
     def calf_tip_weights(self) -> tuple[float, float]:
         """``(a, b)`` with calf tip = knee + a·(shin − knee) + b·(foot − knee): the lower calf
         capsule's far end (its lowest point below a standing leg) from the knee, shin and foot
         position sensors, solved in the calf's frame of the compiled model (legs are alike)."""
         m = self.model
-        calf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_calf")
         ends = []
-        for g in np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE)):
+        for g in self.calf_capsules:
             axis = np.zeros(9)
             mujoco.mju_quat2Mat(axis, m.geom_quat[g])
             ends += [m.geom_pos[g] + sign * m.geom_size[g][1] * axis.reshape(3, 3)[:, 2] for sign in (1, -1)]
@@ -447,10 +453,7 @@ class Layout:
     @cached_property
     def calf_radius_m(self) -> float:
         """Radius of the lower calf capsules."""
-        m = self.model
-        calf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{LEGS[0]}_calf")
-        caps = np.flatnonzero((m.geom_bodyid == calf) & (m.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE))
-        return float(m.geom_size[caps, 0].max())
+        return float(self.model.geom_size[self.calf_capsules, 0].max())
 
     @cached_property
     def foot_pos_sensors(self) -> list[slice]:

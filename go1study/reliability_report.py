@@ -18,7 +18,6 @@ from go1study import model as go1
 from go1study import planner as plannerlib
 from go1study.io import atomic_write_text, config_to_dict
 from go1study.paths import DATA_DIR
-from go1study.planner.config import CALF_CLEARANCE_WEIGHT
 from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
 
 
@@ -199,7 +198,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
     sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
-    cc = fp20.with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT).with_params(calf_clearance_m=0.03)
+    cc = plannerlib.study().cost  # fp20 with calf_clearance
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),

@@ -211,8 +211,7 @@ def study() -> PlannerConfig:
 
     Plain predictive sampling, one round per replan; chosen in ``notebooks/06_mpc_reliability.py``
     from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
-    cost = (costlib.walking().with_weight("foot_placement", 20.0)
-            .with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT).with_params(calf_clearance_m=0.03))
+    cost = costlib.walking().with_weight("foot_placement", 20.0).with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT)
     return dataclasses.replace(tuned(), cost=cost)
 
 

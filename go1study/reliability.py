@@ -236,7 +236,7 @@ COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time
 _TRIAL_SOURCES = {
     "planner/splines.py": ("-", set()),
     "planner/config.py": ("-", {"paper", "tuned", "refined", "fast", "study", "with_refinement", "PRESETS",
-                                 "CALF_CLEARANCE_WEIGHT"}),
+                                 "CALF_CLEARANCE_WEIGHT", "VELOCITY_INTEGRAL_GAIN"}),
     "planner/sampler.py": ("-", set()),
     "planner/controller.py": ("-", set()),
     "costs.py": ("-", {"paper_task", "walking", "COSTS"}),

@@ -66,6 +66,22 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
+def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0) -> dict:
+    """How steady a walk's forward speed is, as the push bar sees it: vx smoothed as
+    :func:`go1study.metrics.push_response` smooths it (a 0.2 s trailing mean), from ``after_s`` on;
+    its mean, standard deviation and the share of the time it lies within ``back_band_mps`` of the
+    command. A walk that leaves the band unpushed cannot be back in it within 2 s of a push."""
+    from go1study import metrics
+
+    cfg = default_config() if cfg is None else cfg
+    t, vx = frame["t"].to_numpy(), frame["vx"].to_numpy()
+    smooth = metrics.trailing_mean(t, vx, 0.2)[t >= after_s]
+    if len(smooth) < 2:
+        raise ValueError(f"the walk has fewer than 2 samples after after_s={after_s} s; walk longer or lower after_s")
+    return {"vx_mean_mps": float(smooth.mean()), "vx_smoothed_std_mps": float(smooth.std(ddof=1)),
+            "share_in_band": float(np.mean(np.abs(smooth - cfg.command_vx_mps) <= cfg.back_band_mps))}
+
+
 def _rate_columns(falls: int, minutes: float) -> dict:
     rate, low, high = stats.fall_rate(falls, minutes)
     return {"walk_min": minutes, "falls_per_min": rate, "falls_per_min_low": low, "falls_per_min_high": high}
@@ -192,13 +208,19 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     apart, where the feet-only planning model let them cross and strike each other), and ``_hd3``
     weighs the heading term 3 times; ``_cc`` adds ``calf_clearance`` (weight
     :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`, 3 cm: the lower calves kept off the
-    terrain, where a foot sunk into the ground let a calf touch it unseen: :func:`go1study.planner.study`),
-    and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it."""
+    terrain, where a foot sunk into the ground let a calf touch it unseen),
+    and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it;
+    ``_cc_cold_vi`` starts the planning model's solver cold (cheaper rollouts of the same physics)
+    and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
+    :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
+    ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
+    (cheaper rollouts of a slightly different model)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
     sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
-    cc = plannerlib.study().cost  # fp20 with calf_clearance
+    study = plannerlib.study()
+    cc = study.cost  # fp20 with calf_clearance
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
@@ -217,6 +239,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc": dataclasses.replace(tuned, cost=cc),
         "tuned_fp20_cc_v2": dataclasses.replace(tuned, cost=cc.with_weight("velocity", 2.0)),
         "tuned_fp20_cc_sw": dataclasses.replace(tuned, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
+        "tuned_fp20_cc_cold_vi": study,
+        "tuned_fp20_cc_cold_vi_e10": dataclasses.replace(study, exploration=0.1),
+        "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),

@@ -20,17 +20,20 @@ def test_bench_env_prints_the_ratio_last():
 
 def test_bench_mpc_rtf_reports_each_planner():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_mpc_rtf.py"),
-                          "--duration", "0.05", "--threads", "1", "--push-start", "0.02", "--after-push", "0.03"],
+                          "--duration", "0.05", "--threads", "1", "--push-start", "0.02", "--after-push", "0.03",
+                          "--repeats", "2"],
                          capture_output=True, text=True, timeout=180, check=True)
     lines = out.stdout.strip().splitlines()
     assert len(lines) == 4 * 2 + 1, lines  # four presets x (walk, push), then the summary
     for line in lines[:-1]:
-        assert re.search(r"real-time factor \d+\.\d\d, \d+\.\d ms per replan \(longest \d+\.\d\), "
-                         r"refined \d+ % of replans", line), line
+        m = re.search(r"real-time factor (\d+\.\d\d) \(median of 2, (\d+\.\d\d)-(\d+\.\d\d)\), \d+\.\d ms per "
+                      r"replan \(longest \d+\.\d\), refined \d+ % of replans", line)
+        assert m, line
+        assert float(m.group(2)) <= float(m.group(1)) <= float(m.group(3)), line
     assert sum(line.startswith("refined,") and "refined 100 % of replans" in line for line in lines) == 2
     assert sum(line.startswith("tuned,") and "refined 0 % of replans" in line for line in lines) == 2
     assert sum(line.startswith("study,") for line in lines) == 2
-    # The last line is the lowest of the study planner's two real-time factors.
+    # The last line is the lower of the study planner's two median real-time factors.
     study = [float(re.search(r"real-time factor (\d+\.\d\d)", line).group(1)) for line in lines if line.startswith("study,")]
     m = re.fullmatch(r"study planner real-time factor: (\d+\.\d\d)", lines[-1])
     assert m, lines[-1]

@@ -536,6 +536,59 @@ def test_goal_ramp_raises_the_velocity_goal_over_its_time():
     assert g[0] == 0.0 and g[-1] == 0.5 and ((g > 0) & (g < 0.5)).sum() >= 5
 
 
+def _goals_and_speeds(cfg, duration_s=0.3):
+    """Run a short walk; per replan, the time, the velocity goal the planner used and the measured vx."""
+    ctl = plannerlib.MPCController(cfg)
+    rows = []
+    loop = runner.ClosedLoop(ctl, runner.Scenario(duration_s=duration_s, seed=1, command_vx_mps=0.5))
+    real_plan = ctl.planner.plan
+
+    def spy(data):
+        rows.append((float(data.time), ctl.planner.cost.params.goal_vx_mps, float(data.qvel[0])))
+        return real_plan(data)
+
+    ctl.planner.plan = spy
+    while not loop.done:
+        loop.step()
+    ctl.close()
+    return np.array(rows).T
+
+
+def test_velocity_integral_adds_the_integrated_speed_error_to_the_goal():
+    cfg = dataclasses.replace(TINY, velocity_integral_gain=2.0, velocity_integral_band_mps=1.0,
+                              velocity_integral_limit_mps=0.3)
+    t, goal, vx = _goals_and_speeds(cfg)
+    offset, expected = 0.0, []
+    for v in vx:
+        offset = float(np.clip(offset + 2.0 * cfg.replan_period_s * (0.5 - v), -0.3, 0.3))
+        expected.append(0.5 + offset)
+    np.testing.assert_allclose(goal, expected, atol=1e-12)
+    assert goal[-1] > 0.5 + 0.01  # the robot starts at rest: the offset has grown
+
+
+def test_velocity_integral_holds_outside_its_band_and_within_its_limit():
+    # From rest the speed error (0.5 m/s) is outside the default 0.2 m/s band: no wind-up.
+    t, goal, vx = _goals_and_speeds(dataclasses.replace(TINY, velocity_integral_gain=5.0))
+    assert np.all(np.abs(0.5 - vx) > 0.2) and np.all(goal == 0.5)
+    # A large gain is stopped at the limit.
+    cfg = dataclasses.replace(TINY, velocity_integral_gain=50.0, velocity_integral_band_mps=1.0,
+                              velocity_integral_limit_mps=0.05)
+    t, goal, vx = _goals_and_speeds(cfg)
+    assert goal.max() == pytest.approx(0.55) and goal.min() >= 0.5
+
+
+def test_no_velocity_integral_keeps_the_command_as_the_goal():
+    t, goal, vx = _goals_and_speeds(TINY)
+    assert np.all(goal == 0.5)
+
+
+@pytest.mark.parametrize("field, value", [("velocity_integral_gain", -1.0), ("velocity_integral_band_mps", 0.0),
+                                          ("velocity_integral_limit_mps", 3.0)])
+def test_bad_velocity_integral_names_the_field(field, value):
+    with pytest.raises(ValueError, match=f"PlannerConfig.{field}"):
+        dataclasses.replace(TINY, **{field: value})
+
+
 @pytest.mark.parametrize("ramp", [-0.5, 61.0])
 def test_bad_goal_ramp_names_the_field(ramp):
     with pytest.raises(ValueError, match="PlannerConfig.goal_ramp_s"):

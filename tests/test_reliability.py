@@ -180,3 +180,16 @@ def test_a_partial_curve_run_replaces_only_its_planners_rows(tmp_path, monkeypat
     assert set(meta["planners"]) == {"a", "b"} and meta["planners"]["a"] == {"n": 1}
     assert set(meta["planner_commits"]) == {"a", "b"}
     assert set(report.curve_meta({"b": TINY}, FAST, partial=False)["planners"]) == {"b"}
+
+
+def test_speed_steadiness_sees_a_stride_oscillation_that_the_mean_hides():
+    t = np.arange(0.0, 20.0, 0.01)
+    steady = pd.DataFrame({"t": t, "vx": 0.5 + 0.01 * np.sin(2 * np.pi * 2.0 * t)})
+    wobbly = pd.DataFrame({"t": t, "vx": 0.5 + 0.2 * np.sin(2 * np.pi * 0.5 * t)})
+    a, b = report.speed_steadiness(steady), report.speed_steadiness(wobbly)
+    assert a["vx_mean_mps"] == pytest.approx(0.5, abs=0.005) and b["vx_mean_mps"] == pytest.approx(0.5, abs=0.01)
+    assert a["share_in_band"] == 1.0 and a["vx_smoothed_std_mps"] < 0.01
+    # A 0.5 Hz swing of 0.2 m/s survives the 0.2 s smoothing: inside the 0.1 m/s band a third of the time.
+    assert 0.12 < b["vx_smoothed_std_mps"] < 0.15 and 0.28 < b["share_in_band"] < 0.38
+    with pytest.raises(ValueError, match="after_s"):
+        report.speed_steadiness(steady.iloc[:10])

@@ -48,6 +48,16 @@ class PlannerConfig:
     goal_ramp_s: float = 0.0
     """The velocity goal rises linearly from 0 to the command over this much simulated time from
     the trial's start (0: the command from the first replan), so the first strides start slowly."""
+    velocity_integral_gain: float = 0.0
+    """Integral action on the forward speed (1/s; 0: off): before each replan the velocity goal
+    becomes the command plus an offset that integrates ``gain × (command − measured vx)``, so the
+    walk settles on the command instead of below it (offset-free tracking: the cost's other terms
+    hold the planned speed under its goal)."""
+    velocity_integral_band_mps: float = 0.2
+    """The offset integrates only while |command − vx| is below this (m/s): the start and a push
+    are left to the planner, and do not wind the offset up."""
+    velocity_integral_limit_mps: float = 0.15
+    """The offset stays within ± this (m/s)."""
     refine_iterations: int = 0
     """Extra cross-entropy iterations per replan (0: plain predictive sampling)."""
     keep_elites: int = 0
@@ -111,6 +121,11 @@ class PlannerConfig:
             check_int("PlannerConfig.nthread", self.nthread, min_value=1, max_value=256)
         check_int("PlannerConfig.iterations", self.iterations, min_value=1, max_value=64)
         check_real("PlannerConfig.goal_ramp_s", self.goal_ramp_s, min_value=0.0, max_value=60.0)
+        check_real("PlannerConfig.velocity_integral_gain", self.velocity_integral_gain, min_value=0.0,
+                   max_value=100.0)
+        check_positive("PlannerConfig.velocity_integral_band_mps", self.velocity_integral_band_mps)
+        check_real("PlannerConfig.velocity_integral_limit_mps", self.velocity_integral_limit_mps, min_value=0.0,
+                   max_value=2.0)
         check_int("PlannerConfig.refine_iterations", self.refine_iterations, min_value=0, max_value=20)
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
         check_real("PlannerConfig.refine_cost_ratio", self.refine_cost_ratio, min_value=0.0)
@@ -200,7 +215,8 @@ def fast() -> PlannerConfig:
 
 
 def study() -> PlannerConfig:
-    """The study's MPC, used by every comparison notebook: :func:`tuned` with two cost terms more.
+    """The study's MPC, used by every comparison notebook: :func:`tuned` with two cost terms more,
+    integral action on the speed and a cold-started planning solver.
 
     * ``foot_placement`` (weight 20, free within 6 cm of the home offset: a trot's stride) keeps
       the feet under the hips; the falls of :func:`tuned` came with trailing legs and legs
@@ -208,16 +224,25 @@ def study() -> PlannerConfig:
     * ``calf_clearance`` (weight :data:`CALF_CLEARANCE_WEIGHT`, 3 cm) keeps the bottom of each
       lower calf off the terrain: the falls left after that were a calf laid on the ground beside
       a foot sunk centimetres deep, which the feet-only planning model cannot see.
+    * ``velocity_integral_gain`` (:data:`VELOCITY_INTEGRAL_GAIN`): with the feet kept under the
+      hips the walk settled below the command; the integral action raises the goal until it does not.
+    * ``planning_warmstart=False``: the same physics to the solver's tolerance in fewer solver
+      iterations, so each replan is cheaper.
 
     Plain predictive sampling, one round per replan; chosen in ``notebooks/06_mpc_reliability.py``
     from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
     cost = costlib.walking().with_weight("foot_placement", 20.0).with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT)
-    return dataclasses.replace(tuned(), cost=cost)
+    return dataclasses.replace(tuned(), cost=cost, planning_warmstart=False,
+                               velocity_integral_gain=VELOCITY_INTEGRAL_GAIN)
 
 
 #: Weight of ``calf_clearance`` in :func:`study`: three times the knee and shin clearance terms',
 #: which a calf on the ground beside a sunken foot slipped past.
 CALF_CLEARANCE_WEIGHT = 3000.0
+
+#: Gain of :func:`study`'s integral action on the speed (1/s): the offset settles in a few seconds,
+#: well below a stride's frequency.
+VELOCITY_INTEGRAL_GAIN = 1.0
 
 
 PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study}

@@ -62,6 +62,8 @@ class MPCController:
         self.record = bool(record)
         self.recorder: PlanRecorder | None = None
         self._ramping, self._command_vx, self._t0 = False, 0.0, 0.0
+        self.velocity_offset_mps = 0.0
+        """The integral action's current offset of the velocity goal (m/s)."""
 
     def reset(self, *, model, data, scenario) -> None:
         key = (scenario.scene, scenario.model)
@@ -78,7 +80,9 @@ class MPCController:
         self._command_vx = float(scenario.command_vx_mps)
         self._t0 = float(data.time)
         self._ramping = self.config.goal_ramp_s > 0
-        self.planner.set_goal(0.0 if self._ramping else self._command_vx)
+        self._goal_vx = 0.0 if self._ramping else self._command_vx
+        self.velocity_offset_mps = 0.0
+        self.planner.set_goal(self._goal_vx)
         self._next_plan_t = float(data.time)
 
     def act(self, *, model, data) -> np.ndarray:
@@ -86,11 +90,23 @@ class MPCController:
         if t >= self._next_plan_t - 1e-9:
             if self._ramping:
                 frac = min(1.0, (t - self._t0) / self.config.goal_ramp_s)
-                self.planner.set_goal(frac * self._command_vx)
+                self._goal_vx = frac * self._command_vx
                 self._ramping = frac < 1.0
+            self.planner.set_goal(self._goal_vx + self._integrate_velocity(float(data.qvel[0])))
             self.planner.plan(data)
             self._next_plan_t = t + self.config.replan_period_s
         return self.planner.action(t)
+
+    def _integrate_velocity(self, vx: float) -> float:
+        """Advance the integral action by one replan period on the measured world-frame vx; the offset."""
+        cfg = self.config
+        error = self._goal_vx - vx
+        if cfg.velocity_integral_gain > 0 and abs(error) < cfg.velocity_integral_band_mps:
+            step = cfg.velocity_integral_gain * cfg.replan_period_s * error
+            self.velocity_offset_mps = float(np.clip(self.velocity_offset_mps + step,
+                                                     -cfg.velocity_integral_limit_mps,
+                                                     cfg.velocity_integral_limit_mps))
+        return self.velocity_offset_mps
 
     def describe(self) -> dict:
         from go1study.io import config_to_dict
@@ -102,7 +118,7 @@ class MPCController:
             out.update(replans=s["replans"], plan_ms_mean=1e3 * s["plan_wall_s"] / n,
                        plan_ms_max=1e3 * s["plan_wall_max_s"],
                        rollout_fraction=s["rollout_wall_s"] / max(1e-12, s["plan_wall_s"]),
-                       refined_fraction=s["refined_replans"] / n)
+                       refined_fraction=s["refined_replans"] / n, velocity_offset_mps=self.velocity_offset_mps)
         return out
 
     def close(self) -> None:

@@ -104,7 +104,8 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
     """Falls and tracking against the planner's compute: one row per planner.
 
     ``rollouts_per_s`` is candidates × rounds per replan ÷ replan period; ``walk_falls`` and
-    ``push_falls`` count the falls; ``walk_min`` is the time walked on flat ground (a walk ends at
+    ``push_falls`` count the falls and ``pushes_back`` the pushes after which vx was back in the
+    recovery bar's band in time; ``walk_min`` is the time walked on flat ground (a walk ends at
     its fall) and ``falls_per_min`` the fall rate with its exact 95 % interval, which compares
     planners run on different numbers of seeds; tracking is the RMS vx error of the walks that
     did not fall.
@@ -120,6 +121,7 @@ def compute_curve(table: pd.DataFrame) -> pd.DataFrame:
             "walks": len(walks), "walk_falls": int(walks["failed"].sum()),
             **_rate_columns(int(walks["failed"].sum()), float(walks["duration_s"].sum()) / 60.0),
             "pushes": len(pushes), "push_falls": int(pushes["failed"].sum()),
+            "pushes_back": int(pushes["met_push_bar"].fillna(False).astype(bool).sum()),
             "vx_rms_error_mps": float(walks.loc[~walks["failed"], "vx_rms_error_mps"].mean())
             if (~walks["failed"]).any() else np.nan,
             "realtime_factor": float(t["realtime_factor"].median()),
@@ -196,6 +198,13 @@ STANCE_WIDTH_WEIGHT = 1000.0
 RAIBERT_GAIN_S = 0.17
 
 
+def _velocity_term(cost, weight: float, norm_param: float):
+    """``cost`` with the velocity term's weight and ``smooth_abs`` parameter replaced."""
+    terms = tuple(dataclasses.replace(t, weight=weight, norm_param=norm_param) if t.residual == "velocity" else t
+                  for t in cost.terms)
+    return dataclasses.replace(cost, terms=terms)
+
+
 def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
     and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
@@ -214,7 +223,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
-    (cheaper rollouts of a slightly different model)."""
+    (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times and
+    ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -242,6 +252,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi": study,
         "tuned_fp20_cc_cold_vi_e10": dataclasses.replace(study, exploration=0.1),
         "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
+        "tuned_fp20_cc_cold_vi_v5": dataclasses.replace(study, cost=cc.with_weight("velocity", 5.0)),
+        "tuned_fp20_cc_cold_vi_v3p03": dataclasses.replace(study, cost=_velocity_term(cc, 3.0, 0.03)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),

@@ -120,11 +120,12 @@ def test_bars_count_falls_and_recoveries(walk_falls, push_falls, met, expect):
 
 
 def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
-    t = pd.concat([_table(3, 2).assign(planner="small", rollouts_per_s=3200.0),
+    t = pd.concat([_table(3, 2, met=30).assign(planner="small", rollouts_per_s=3200.0),
                    _table(0, 0).assign(planner="big", rollouts_per_s=6400.0)])
     curve = report.compute_curve(t)
     assert curve["planner"].tolist() == ["small", "big"]
     assert curve["walk_falls"].tolist() == [3, 0] and curve["push_falls"].tolist() == [2, 0]
+    assert curve["pushes_back"].tolist() == [30, 40]
     # small: 3 walks of 30 s and 7 of 60 s, 8.5 minutes in all, 3 falls.
     assert curve["walk_min"].tolist() == [8.5, 10.0]
     assert curve["falls_per_min"].iloc[0] == pytest.approx(3 / 8.5) and curve["falls_per_min"].iloc[1] == 0

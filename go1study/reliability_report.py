@@ -66,20 +66,29 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
-def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0) -> dict:
+def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0,
+                     slow_hz: float = 2.0) -> dict:
     """How steady a walk's forward speed is, as the push bar sees it: vx smoothed as
     :func:`go1study.metrics.push_response` smooths it (a 0.2 s trailing mean), from ``after_s`` on;
     its mean, standard deviation and the share of the time it lies within ``back_band_mps`` of the
-    command. A walk that leaves the band unpushed cannot be back in it within 2 s of a push."""
+    command. A walk that leaves the band unpushed cannot be back in it within 2 s of a push.
+    ``slow_share`` is the share of the raw vx's variance at frequencies below ``slow_hz`` (default
+    the trot's 2 Hz cadence): a wander over strides rather than the oscillation within one."""
+    from scipy.signal import periodogram
+
     from go1study import metrics
 
     cfg = default_config() if cfg is None else cfg
     t, vx = frame["t"].to_numpy(), frame["vx"].to_numpy()
-    smooth = metrics.trailing_mean(t, vx, 0.2)[t >= after_s]
-    if len(smooth) < 2:
+    after = t >= after_s
+    if after.sum() < 2:
         raise ValueError(f"the walk has fewer than 2 samples after after_s={after_s} s; walk longer or lower after_s")
+    smooth = metrics.trailing_mean(t, vx, 0.2)[after]
+    freq, power = periodogram(vx[after], fs=1.0 / float(np.median(np.diff(t))), detrend="constant")
     return {"vx_mean_mps": float(smooth.mean()), "vx_smoothed_std_mps": float(smooth.std(ddof=1)),
-            "share_in_band": float(np.mean(np.abs(smooth - cfg.command_vx_mps) <= cfg.back_band_mps))}
+            "share_in_band": float(np.mean(np.abs(smooth - cfg.command_vx_mps) <= cfg.back_band_mps)),
+            "slow_share": float(power[(freq > 0) & (freq < slow_hz)].sum() / power[freq > 0].sum())
+            if power[freq > 0].sum() > 0 else np.nan}
 
 
 def _rate_columns(falls: int, minutes: float) -> dict:

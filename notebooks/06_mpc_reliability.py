@@ -48,6 +48,8 @@ CURVE_CONDITIONS = fastmode.pick(("flat_60s", "push_+y", "push_-y"), ("flat_60s"
 RATE_PAIRS = fastmode.pick((("tuned_fp20_cc", "tuned_fp20"), ("tuned_fp20_sw", "tuned_fp20"),
                             ("tuned_fp20_sw_v3_hd3_ramp1", "tuned_fp20"), ("tuned_fp20", "tuned")),
                            (("tuned_fp20", "tuned"),))
+#: The steady-speed comparison: a flat walk of this length (s) on this tuning seed, read from this time on (s).
+STEADY_SEED, STEADY_S, STEADY_AFTER_S = fastmode.pick(7, 0), fastmode.pick(20.0, 1.5), fastmode.pick(5.0, 0.5)
 #: Video frame rate and size in pixels (width, height).
 VIDEO_FPS = fastmode.pick(25, 5)
 VIDEO_SIZE = fastmode.pick((480, 360), (96, 72))
@@ -61,7 +63,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from go1study import costs, experiments, falls, planner, reliability
+from go1study import costs, experiments, falls, metrics, planner, reliability
 from go1study import model as go1
 from go1study import reliability_report as report
 
@@ -205,9 +207,10 @@ else:
 # paper's failure. The planning model keeps only the feet's contacts, so the calf's contact
 # costs nothing there, and the one term that could see it measured from the lowest foot, which
 # had sunk too. `calf_clearance` measures the calf's bottom from the terrain under it (the
-# heightfield on uneven ground) and costs it within 3 cm; the `_cc` planners of the curve below
-# add it, and `_cc_v2` (the study's planner) also weighs the velocity term twice, because the
-# walker with the stride held in was slower than the command.
+# heightfield on uneven ground) and costs it within 3 cm. The `_cc` planners of the curve below
+# add it, the study's planner among them; because the walker with the stride held in was slower
+# than the command, `_cc_v2` also weighs the velocity term twice and `_cc_cold_vi` (the study's)
+# adds integral action on the speed instead.
 
 # %% [markdown]
 # ## Falls against compute
@@ -269,7 +272,7 @@ curve_trials[curve_trials["condition"] == "flat_60s"].groupby("planner", sort=Fa
 
 # %%
 curve[["planner", "walks", "walk_falls", "walk_min", "falls_per_min", "falls_per_min_low",
-       "falls_per_min_high"]].round(3)
+       "falls_per_min_high", "pushes", "push_falls", "pushes_back"]].round(3)
 
 # %%
 pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(curve_trials, a, b))}
@@ -295,7 +298,7 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   unless the horizon grows with it (`_v3_h4`, at about three quarters of the speed).
 # * **Lateral pushes want room to step.** The variants that let a pushed robot step wide, by
 #   Raibert's rule (`_raibert`) or by looking further ahead (`_v3_h4`), held every lateral push of
-#   the curve where `tuned_fp20` (the study's planner) fell in half of them; neither walks every
+#   the curve where `tuned_fp20` (then the study's planner) fell in half of them; neither walks every
 #   long walk, and three tuning seeds are too few to choose between them: they are the next
 #   candidates for the evaluation seeds, not the study's planner yet. A first-second ramp of the
 #   velocity goal (`_ramp1`) removes the start-up fall of seed 3 and nothing else.
@@ -317,13 +320,30 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   tracks better (about 0.48) and falls again (1 of 6 walks, 3 of 12 pushes). `_cc_sw` adds
 #   `stance_width` too: the legs then almost never touch (in under 0.1 % of the replans against
 #   about 1.5 %), but it walks slower still (about 0.42–0.43 m/s) and fell in 1 of its 12 pushes.
-#   The study's planner is `_cc`: `planner.study()`. Its fall rate per minute walked is in the tables above, and its
-#   bars are below.
+#   `_cc` was the study's planner until the next change.
+# * **Integral action brings the walk up to the command.** `_cc_cold_vi` is `_cc` with two settings
+#   more: before each replan the velocity goal becomes the command plus an offset that integrates
+#   the measured speed error (gain 1/s, only while the error is under 0.2 m/s, so the start and a
+#   push do not wind it up), and the planning model's solver starts cold (the same physics to the
+#   solver's tolerance, in fewer solver iterations). On tuning seeds 1–6 none of its 6 walks and none
+#   of its 24 pushes (all four directions) fell, and it walked at 0.485–0.496 m/s where `_cc`
+#   walked at about 0.45. Exploring with 0.1 instead of 0.15 (`_e10`) did as well (no falls), and
+#   planning without the joints' dry friction (`_nofl`, cheaper rollouts) fell in 7 of its 30
+#   trials, 5 of them on seed 6 at the same instant 3 s in. The study's planner is `_cc_cold_vi`:
+#   `planner.study()`. Its bars are below.
+# * **A steadier speed costs falls.** After a push `_cc_cold_vi` had vx back within 0.1 m/s of the
+#   command within 2 s (and kept it there) in only 1 of its 24 pushes (`pushes_back` in the
+#   fall-rate table): its speed wanders even unpushed (the section "How steady the walk's speed
+#   is" below). Weighing the velocity term 5 times (`_v5`), or 3 times with its norm sharpened
+#   to 0.03 m/s (`_v3p03`), steadies the speed and brings 12 and 9 of the 24 pushes back in time,
+#   but the planner then trades balance for speed: `_v5` fell in 2 of its 6 walks and 5 of its 24
+#   pushes (four with the legs touching), `_v3p03` in 2 of 6 and 7 of 24. No setting on the
+#   curve both holds every push and steadies the speed; the study keeps the one that falls least.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
 #
-# `planner.study()` (`tuned_fp20_cc` of the curve) is the preset the study's comparison notebooks
+# `planner.study()` (`tuned_fp20_cc_cold_vi` of the curve) is the preset the study's comparison notebooks
 # use. Its bars are measured on
 # the evaluation seeds 100–109, which no tuning run saw: 60 s walks on flat ground, the paper's
 # four 150 N × 0.2 s pushes (push time from the seed, 3 s watched after), and 20 s walks on
@@ -342,13 +362,56 @@ report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n",
 report.bars(study_trials, "study", TRIALS)
 
 # %% [markdown]
-# What the bars say, read from the two tables above: 1 of the 10 walks fell (seed 107, at 38 s, a
-# calf on the ground after the legs had touched each other) and 3 of the 40 pushes (two along +y
-# and one along −y, the trunk or a hip on the ground after the legs touched): both fall bars are
-# missed, by one walk and by two pushes, and every fall left is one of legs striking each other.
-# The walks are slower than the command (mean vx 0.43–0.45 m/s), and after a push the planner
-# brings vx back within 0.1 m/s of the command in 2–3 s, so it met the 2 s recovery bar in only 2
-# of the 40. On slippery ground no walk fell, on uneven ground 1 of 10.
+# What the bars say, read from the two tables above: none of the 10 walks of 60 s fell, and each
+# walked at 0.485–0.499 m/s after its first 2 s: the walking bar is met. 4 of the 40 pushes fell, where the
+# bar allows 1 (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk
+# on the ground within 0.4 s of the push's end, two of them after the legs had touched). Of the 36
+# pushes it held, vx was back within 0.1 m/s of the command in time in 4: most came back after
+# 2.3–2.9 s and 10 not within the 3 s watched, so the 2 s recovery bar is missed by far. On
+# slippery ground and on the evaluation heightfields no walk fell (0 of 10 each).
+
+# %% [markdown]
+# ### How steady the walk's speed is
+#
+# The recovery bar asks that vx, smoothed over 0.2 s, be back within 0.1 m/s of the command 2 s
+# after the push and stay there. A walk that leaves that band with no push at all cannot meet it.
+# Here the study's MPC, its variant with the velocity term weighed 5 times (`_v5` of the curve), and
+# the study's RL (policy 0) walk the same unpushed flat walk on a tuning seed: the smoothed vx
+# against the band, its spread, the share of the time inside the band and the share of the raw
+# speed's variance below the trot's cadence (`report.speed_steadiness`).
+
+# %%
+steady_scenario = dataclasses.replace(reliability.scenario("flat_60s", STEADY_SEED, TRIALS), duration_s=STEADY_S)
+study_v5 = dataclasses.replace(planner.study(), cost=planner.study().cost.with_weight("velocity", 5.0))
+steady_specs = [experiments.mpc(planner.study(), "MPC"), experiments.mpc(study_v5, "MPC, velocity x5"),
+                experiments.ppo(experiments.policy_folder("tuned", 0), "RL")]
+steady_runs = experiments.run_many([(spec, steady_scenario) for spec in steady_specs], progress=True,
+                                   desc="steady walks")
+print(pd.DataFrame([{"controller": spec.label, "failed": traj.failed,
+                     **report.speed_steadiness(traj.frame, TRIALS, after_s=STEADY_AFTER_S)}
+                    for spec, traj in zip(steady_specs, steady_runs)]).round(3).to_string(index=False))
+fig, ax = plt.subplots(figsize=(11, 3.5))
+for spec, traj in zip(steady_specs, steady_runs):
+    f = traj.frame
+    ax.plot(f["t"], metrics.trailing_mean(f["t"].to_numpy(), f["vx"].to_numpy(), 0.2), lw=1, label=spec.label)
+ax.axhspan(TRIALS.command_vx_mps - TRIALS.back_band_mps, TRIALS.command_vx_mps + TRIALS.back_band_mps,
+           color="0.85", zorder=0, label="the recovery bar's band")
+ax.axvline(STEADY_AFTER_S, color="0.5", lw=1, ls=":")
+ax.set_xlabel("time (s)")
+ax.set_ylabel("vx, 0.2 s trailing mean (m/s)")
+ax.set_title(f"An unpushed flat walk, tuning seed {STEADY_SEED}")
+ax.legend(loc="lower right")
+plt.show()
+
+# %% [markdown]
+# What the walk shows, read from the table and the plot above: unpushed, the study's MPC keeps its
+# smoothed vx within the band only about 70 % of the time (standard deviation about 0.10 m/s),
+# and most of its raw vx's variance lies below the trot's 2 Hz cadence (`slow_share`): a wander
+# over strides, not the oscillation within one. The RL policy stays inside the band the whole walk
+# (about 0.01 m/s), its variance at the cadence and above. A push comes on top of that wander, so the 2 s recovery bar measures
+# the MPC's speed regulation as much as its recovery. Weighing the velocity term 5 times steadies the
+# speed (about 0.04 m/s, inside the band about 99 % of the time), but the compute curve above shows
+# its price: more falls in the long walks and the pushes.
 
 # %% [markdown]
 # ## Try it

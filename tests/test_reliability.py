@@ -192,5 +192,7 @@ def test_speed_steadiness_sees_a_stride_oscillation_that_the_mean_hides():
     assert a["share_in_band"] == 1.0 and a["vx_smoothed_std_mps"] < 0.01
     # A 0.5 Hz swing of 0.2 m/s survives the 0.2 s smoothing: inside the 0.1 m/s band a third of the time.
     assert 0.12 < b["vx_smoothed_std_mps"] < 0.15 and 0.28 < b["share_in_band"] < 0.38
+    # The 2 Hz trot-like oscillation is at the cadence, not below it; the 0.5 Hz swing is all slow.
+    assert a["slow_share"] < 0.01 and b["slow_share"] > 0.99
     with pytest.raises(ValueError, match="after_s"):
         report.speed_steadiness(steady.iloc[:10])

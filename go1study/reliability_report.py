@@ -66,6 +66,12 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
+def push_falls(table: pd.DataFrame, planner: str) -> tuple[int, int]:
+    """How many of ``planner``'s pushes in ``table`` fell, and how many there were."""
+    p = table[(table["planner"] == planner) & table["condition"].isin(PUSH_CONDITIONS)]
+    return int(p["failed"].sum()), len(p)
+
+
 def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0,
                      slow_hz: float = 2.0) -> dict:
     """How steady a walk's forward speed is, as the push bar sees it: vx smoothed as

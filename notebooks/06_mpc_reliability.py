@@ -63,7 +63,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from go1study import costs, experiments, falls, metrics, planner, reliability
+from go1study import costs, experiments, falls, metrics, planner, reliability, stats
 from go1study import model as go1
 from go1study import reliability_report as report
 
@@ -327,18 +327,19 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   push do not wind it up), and the planning model's solver starts cold (the same physics to the
 #   solver's tolerance, in fewer solver iterations). On tuning seeds 1–6 none of its 6 walks and none
 #   of its 24 pushes (all four directions) fell, and it walked at 0.485–0.496 m/s where `_cc`
-#   walked at about 0.45. Exploring with 0.1 instead of 0.15 (`_e10`) did as well (no falls), and
+#   walked at about 0.45; on tuning seeds 1–20, none of its 80 pushes fell. Exploring with 0.1 instead of 0.15 (`_e10`) did as well (no falls), and
 #   planning without the joints' dry friction (`_nofl`, cheaper rollouts) fell in 7 of its 30
 #   trials, 5 of them on seed 6 at the same instant 3 s in. The study's planner is `_cc_cold_vi`:
 #   `planner.study()`. Its bars are below.
 # * **A steadier speed costs falls.** After a push `_cc_cold_vi` had vx back within 0.1 m/s of the
-#   command within 2 s (and kept it there) in only 1 of its 24 pushes (`pushes_back` in the
-#   fall-rate table): its speed wanders even unpushed (the section "How steady the walk's speed
-#   is" below). Weighing the velocity term 5 times (`_v5`), or 3 times with its norm sharpened
-#   to 0.03 m/s (`_v3p03`), steadies the speed and brings 12 and 9 of the 24 pushes back in time,
-#   but the planner then trades balance for speed: `_v5` fell in 2 of its 6 walks and 5 of its 24
-#   pushes (four with the legs touching), `_v3p03` in 2 of 6 and 7 of 24. No setting on the
-#   curve both holds every push and steadies the speed; the study keeps the one that falls least.
+#   command within 2 s (and kept it there) in only 1 of its 24 pushes on seeds 1–6 and 7 of its 80
+#   on seeds 1–20 (`pushes_back` in the fall-rate table): its speed wanders even unpushed (the
+#   section "How steady the walk's speed is" below). Weighing the velocity term 5 times (`_v5`), or
+#   3 times with its norm sharpened to 0.03 m/s (`_v3p03`), steadies the speed and brings 12 and 9
+#   of the 24 pushes of seeds 1–6 back in time, but the planner then trades balance for speed:
+#   `_v5` fell in 2 of its 6 walks and 5 of its 24 pushes (four with the legs touching), `_v3p03`
+#   in 2 of 6 and 7 of 24. No setting on the curve both holds every push and steadies the speed;
+#   the study keeps the one that falls least.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
@@ -362,6 +363,16 @@ report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n",
 report.bars(study_trials, "study", TRIALS)
 
 # %% [markdown]
+# The same planner's pushes on the tuning seeds of the compute curve against these (`_cc_cold_vi`
+# of the curve), falls as k of n with Fisher's exact test (`stats.fisher_falls`):
+
+# %%
+push_gap = stats.fisher_falls(*report.push_falls(study_trials, "study"),
+                              *report.push_falls(curve_trials, "tuned_fp20_cc_cold_vi"))
+pd.DataFrame([{"a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdict(push_gap)}])[
+    ["a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3)
+
+# %% [markdown]
 # What the bars say, read from the two tables above: none of the 10 walks of 60 s fell, and each
 # walked at 0.485–0.499 m/s after its first 2 s: the walking bar is met. 4 of the 40 pushes fell, where the
 # bar allows 1 (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk
@@ -369,6 +380,13 @@ report.bars(study_trials, "study", TRIALS)
 # pushes it held, vx was back within 0.1 m/s of the command in time in 4: most came back after
 # 2.3–2.9 s and 10 not within the 3 s watched, so the 2 s recovery bar is missed by far. On
 # slippery ground and on the evaluation heightfields no walk fell (0 of 10 each).
+#
+# The push falls are not what the tuning seeds showed: the same planner held all 80 pushes of
+# tuning seeds 1–20 and fell in 4 of these 40, a difference Fisher's test puts at p ≈ 0.01 (the
+# table above). The settings are the same (one `ReliabilityConfig`: the same window of push times,
+# the same force), and the seeds differ only in their random draws; why the evaluation seeds fell
+# more often is open. What it does say: no falls on the tuning seeds did not promise the bar's 1 in
+# 40 on seeds the planner was not chosen on.
 
 # %% [markdown]
 # ### How steady the walk's speed is

@@ -134,6 +134,7 @@ def test_the_compute_curve_has_one_row_per_planner_in_order_of_compute():
     assert c.test_name == "Poisson E-test" and c.diff == pytest.approx(3 / 8.5) and (c.n_a, c.n_b) == (10, 10)
     with pytest.raises(ValueError, match="no flat_60s walks of planner 'none'"):
         report.compare_walk_falls(t, "small", "none")
+    assert report.push_falls(t, "small") == (2, 40) and report.push_falls(t, "none") == (0, 0)
     f = report.falls_by_condition(t)
     assert f.loc[(f.planner == "small") & (f.condition == "flat_60s"), "falls_k_of_n"].item() == "3 of 10"
 

@@ -425,11 +425,13 @@ plt.show()
 # What the walk shows, read from the table and the plot above: unpushed, the study's MPC keeps its
 # smoothed vx within the band only about 70 % of the time (standard deviation about 0.10 m/s),
 # and most of its raw vx's variance lies below the trot's 2 Hz cadence (`slow_share`): a wander
-# over strides, not the oscillation within one. The RL policy stays inside the band the whole walk
-# (about 0.01 m/s), its variance at the cadence and above. A push comes on top of that wander, so the 2 s recovery bar measures
-# the MPC's speed regulation as much as its recovery. Weighing the velocity term 5 times steadies the
-# speed (about 0.04 m/s, inside the band about 99 % of the time), but the compute curve above shows
-# its price: more falls in the long walks and the pushes.
+# over strides, not the oscillation within one, with now and then a stumble that nearly stops it
+# for a few tenths of a second (the dips to 0.1–0.2 m/s in the plot). The RL policy stays inside
+# the band the whole walk (about 0.01 m/s), its variance at the cadence and above. A push comes on
+# top of that wander, so the 2 s recovery bar measures the MPC's speed regulation as much as its
+# recovery. Weighing the velocity term 5 times steadies the speed (about 0.04 m/s, inside the band
+# about 99 % of the time), but the compute curve above shows its price: more falls in the long
+# walks and the pushes.
 
 # %% [markdown]
 # ## Try it

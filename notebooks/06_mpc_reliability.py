@@ -325,21 +325,21 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   more: before each replan the velocity goal becomes the command plus an offset that integrates
 #   the measured speed error (gain 1/s, only while the error is under 0.2 m/s, so the start and a
 #   push do not wind it up), and the planning model's solver starts cold (the same physics to the
-#   solver's tolerance, in fewer solver iterations). On tuning seeds 1–6 none of its 6 walks and none
-#   of its 24 pushes (all four directions) fell, and it walked at 0.485–0.496 m/s where `_cc`
-#   walked at about 0.45; on tuning seeds 1–20, none of its 80 pushes fell. Exploring with 0.1 instead of 0.15 (`_e10`) did as well (no falls), and
-#   planning without the joints' dry friction (`_nofl`, cheaper rollouts) fell in 7 of its 30
-#   trials, 5 of them on seed 6 at the same instant 3 s in. The study's planner is `_cc_cold_vi`:
-#   `planner.study()`. Its bars are below.
+#   solver's tolerance, in fewer solver iterations). On tuning seeds 1–6 none of its 6 walks and
+#   none of its 24 pushes (all four directions) fell, and it walked at 0.485–0.496 m/s where `_cc`
+#   walked at about 0.45; on tuning seeds 1–40, 1 of its 160 pushes fell. Exploring with 0.1
+#   instead of 0.15 (`_e10`) did as well on seeds 1–6 (no falls), and planning without the joints'
+#   dry friction (`_nofl`, cheaper rollouts) fell in 7 of its 30 trials, 5 of them on seed 6 at the
+#   same instant 3 s in. The study's planner is `_cc_cold_vi`: `planner.study()`. Its bars are below.
 # * **A steadier speed costs falls.** After a push `_cc_cold_vi` had vx back within 0.1 m/s of the
-#   command within 2 s (and kept it there) in only 1 of its 24 pushes on seeds 1–6 and 7 of its 80
-#   on seeds 1–20 (`pushes_back` in the fall-rate table): its speed wanders even unpushed (the
+#   command within 2 s (and kept it there) in only 1 of its 24 pushes on seeds 1–6 and 12 of its
+#   160 on seeds 1–40 (`pushes_back` in the fall-rate table): its speed wanders even unpushed (the
 #   section "How steady the walk's speed is" below). Weighing the velocity term 5 times (`_v5`), or
 #   3 times with its norm sharpened to 0.03 m/s (`_v3p03`), steadies the speed and brings 12 and 9
 #   of the 24 pushes of seeds 1–6 back in time, but the planner then trades balance for speed:
 #   `_v5` fell in 2 of its 6 walks and 5 of its 24 pushes (four with the legs touching), `_v3p03`
 #   in 2 of 6 and 7 of 24. No setting on the curve both holds every push and steadies the speed;
-#   the study keeps the one that falls least.
+#   the study keeps `_cc_cold_vi`, which fell least (with `_e10`).
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
@@ -381,12 +381,12 @@ pd.DataFrame([{"a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdic
 # 2.3–2.9 s and 10 not within the 3 s watched, so the 2 s recovery bar is missed by far. On
 # slippery ground and on the evaluation heightfields no walk fell (0 of 10 each).
 #
-# The push falls are not what the tuning seeds showed: the same planner held all 80 pushes of
-# tuning seeds 1–20 and fell in 4 of these 40, a difference Fisher's test puts at p ≈ 0.01 (the
-# table above). The settings are the same (one `ReliabilityConfig`: the same window of push times,
+# The push falls are not what the tuning seeds showed: the same planner fell in 1 of the 160
+# pushes of tuning seeds 1–40 and in 4 of these 40, a difference Fisher's test puts at p ≈ 0.006
+# (the table above). The settings are the same (one `ReliabilityConfig`: the same window of push times,
 # the same force), and the seeds differ only in their random draws; why the evaluation seeds fell
-# more often is open. What it does say: no falls on the tuning seeds did not promise the bar's 1 in
-# 40 on seeds the planner was not chosen on.
+# more often is open. What it does say: a planner that fell once in 160 tuning pushes did not keep
+# to the bar's 1 in 40 on seeds it was not chosen on.
 
 # %% [markdown]
 # ### How steady the walk's speed is

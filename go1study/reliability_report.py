@@ -91,10 +91,10 @@ def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, 
         raise ValueError(f"the walk has fewer than 2 samples after after_s={after_s} s; walk longer or lower after_s")
     smooth = metrics.trailing_mean(t, vx, 0.2)[after]
     freq, power = periodogram(vx[after], fs=1.0 / float(np.median(np.diff(t))), detrend="constant")
+    total = power[freq > 0].sum()
     return {"vx_mean_mps": float(smooth.mean()), "vx_smoothed_std_mps": float(smooth.std(ddof=1)),
             "share_in_band": float(np.mean(np.abs(smooth - cfg.command_vx_mps) <= cfg.back_band_mps)),
-            "slow_share": float(power[(freq > 0) & (freq < slow_hz)].sum() / power[freq > 0].sum())
-            if power[freq > 0].sum() > 0 else np.nan}
+            "slow_share": float(power[(freq > 0) & (freq < slow_hz)].sum() / total) if total > 0 else np.nan}
 
 
 def _rate_columns(falls: int, minutes: float) -> dict:

@@ -400,8 +400,9 @@ pd.DataFrame([{"a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdic
 
 # %%
 steady_scenario = dataclasses.replace(reliability.scenario("flat_60s", STEADY_SEED, TRIALS), duration_s=STEADY_S)
-study_v5 = dataclasses.replace(planner.study(), cost=planner.study().cost.with_weight("velocity", 5.0))
-steady_specs = [experiments.mpc(planner.study(), "MPC"), experiments.mpc(study_v5, "MPC, velocity x5"),
+study_cfg = planner.study()
+study_v5 = dataclasses.replace(study_cfg, cost=study_cfg.cost.with_weight("velocity", 5.0))
+steady_specs = [experiments.mpc(study_cfg, "MPC"), experiments.mpc(study_v5, "MPC, velocity x5"),
                 experiments.ppo(experiments.policy_folder("tuned", 0), "RL")]
 steady_runs = experiments.run_many([(spec, steady_scenario) for spec in steady_specs], progress=True,
                                    desc="steady walks")

@@ -401,6 +401,16 @@ def _json_default(x):
 # ----------------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------------
+def curve_seed_range(first: int, last: int) -> tuple[int, ...]:
+    """Tuning seeds ``first`` to ``last`` (both included) for the compute curve, within 1-99 (the
+    curve's seeds start at 1)."""
+    from go1study import seeds as seedlib
+
+    last = check_int("--seeds", last, min_value=1, max_value=len(seedlib.TUNING_SEEDS) - 1)
+    first = check_int("--first-seed", first, min_value=1, max_value=last)
+    return tuple(s for s in seedlib.tuning_seeds(last + 1) if s >= first)
+
+
 def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
@@ -420,6 +430,8 @@ def main(argv=None) -> None:
                                                               "reliability_report.CURVE_CONDITIONS)")
     p.add_argument("--seeds", type=int, default=None, help="bars: how many evaluation seeds (default: the study's); "
                                                            "curve: tuning seeds 1 to N (default: CURVE_SEEDS)")
+    p.add_argument("--first-seed", type=int, default=1, help="curve: start the tuning seeds at this one instead of 1 "
+                                                             "(with --seeds N: seeds FIRST to N)")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: every core)")
     p.add_argument("--cached-only", action="store_true", help="run nothing: write the table of the trials cached")
     args = p.parse_args(argv)
@@ -431,7 +443,8 @@ def main(argv=None) -> None:
         for n in names:
             check_choice("--planners", n, every)
         planners = {n: dataclasses.replace(every[n], nthread=args.threads) for n in names}
-        curve_seeds = CURVE_SEEDS if args.seeds is None else seedlib.tuning_seeds(args.seeds + 1)[1:]
+        curve_seeds = CURVE_SEEDS if args.seeds is None and args.first_seed == 1 else \
+            curve_seed_range(args.first_seed, max(CURVE_SEEDS) if args.seeds is None else args.seeds)
         table = sweep(planners, conditions, curve_seeds, cfg=cfg, cached_only=args.cached_only)
         partial = len(names) < len(every) or tuple(curve_seeds) != tuple(CURVE_SEEDS)
         extra = curve_meta(planners, cfg, partial)

@@ -14,8 +14,10 @@ import numpy as np
 import pandas as pd
 
 from go1study import falls, fastmode, runner, stats
+from go1study import seeds as seedlib
 from go1study import model as go1
 from go1study import planner as plannerlib
+from go1study._validate import check_choice, check_int
 from go1study.io import atomic_write_text, config_to_dict
 from go1study.paths import DATA_DIR
 from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
@@ -66,10 +68,35 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
-def push_falls(table: pd.DataFrame, planner: str) -> tuple[int, int]:
-    """How many of ``planner``'s pushes in ``table`` fell, and how many there were."""
-    p = table[(table["planner"] == planner) & table["condition"].isin(PUSH_CONDITIONS)]
+def push_falls(table: pd.DataFrame, planner: str, conditions=PUSH_CONDITIONS) -> tuple[int, int]:
+    """How many of ``planner``'s pushes in ``table`` fell, and how many there were (of
+    ``conditions``: by default all four directions)."""
+    for c in conditions:
+        check_choice("conditions", c, PUSH_CONDITIONS)
+    p = table[(table["planner"] == planner) & table["condition"].isin(conditions)]
     return int(p["failed"].sum()), len(p)
+
+
+def falls_by_seed_stretch(table: pd.DataFrame, planner: str, conditions=PUSH_CONDITIONS,
+                          width: int = 20) -> pd.DataFrame:
+    """``planner``'s falls in ``conditions`` per stretch of ``width`` consecutive seeds (1-20,
+    21-40, ...; the evaluation seeds from 100 on in their own stretches): k of n with a Wilson
+    interval, to show whether falls cluster on some seeds."""
+    width = check_int("width", width, min_value=1)
+    for c in conditions:
+        check_choice("conditions", c, PUSH_CONDITIONS)
+    p = table[(table["planner"] == planner) & table["condition"].isin(conditions)]
+    first = seedlib.FIRST_EVALUATION_SEED
+    start = np.where(p["seed"] < first, ((p["seed"] - 1) // width) * width + 1,
+                     first + ((p["seed"] - first) // width) * width)
+    rows = []
+    for s0, g in p.groupby(start):
+        k, n = int(g["failed"].sum()), len(g)
+        _, lo, hi = stats.proportion_ci(k, n)
+        rows.append({"seeds": f"{int(g['seed'].min())}-{int(g['seed'].max())}",
+                     "kind": "evaluation" if s0 >= first else "tuning", "falls_k_of_n": stats.fmt_k_of_n(k, n),
+                     "fell": k / n, "ci_low": lo, "ci_high": hi})
+    return pd.DataFrame(rows)
 
 
 def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0,
@@ -239,7 +266,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times and
-    ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed)."""
+    ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed);
+    ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
+    Raibert's rule added (the two remedies of the legs' strikes after lateral pushes)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -269,6 +298,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
         "tuned_fp20_cc_cold_vi_v5": dataclasses.replace(study, cost=cc.with_weight("velocity", 5.0)),
         "tuned_fp20_cc_cold_vi_v3p03": dataclasses.replace(study, cost=_velocity_term(cc, 3.0, 0.03)),
+        "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
+        "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(
+            study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),

@@ -169,6 +169,31 @@ def test_a_missing_reliability_table_names_the_command_that_writes_it(tmp_path, 
         results.read_results("mpc_reliability")
 
 
+def test_push_falls_count_the_chosen_directions_and_stretches_of_seeds():
+    rows = [{"planner": "p", "condition": c, "seed": s, "failed": c == "push_+y" and s in (3, 25, 26, 101)}
+            for s in [*range(1, 41), 100, 101] for c in reliability.PUSH_CONDITIONS]
+    rows.append({"planner": "q", "condition": "push_+y", "seed": 1, "failed": True})
+    t = pd.DataFrame(rows)
+    assert report.push_falls(t, "p") == (4, 168)
+    assert report.push_falls(t, "p", ("push_+y", "push_-y")) == (4, 84)
+    s = report.falls_by_seed_stretch(t, "p", ("push_+y",))
+    assert s["seeds"].tolist() == ["1-20", "21-40", "100-101"]
+    assert s["kind"].tolist() == ["tuning", "tuning", "evaluation"]
+    assert s["falls_k_of_n"].tolist() == ["1 of 20", "2 of 20", "1 of 2"]
+    assert (s["ci_low"] <= s["fell"]).all() and (s["fell"] <= s["ci_high"]).all()
+    with pytest.raises(ValueError, match="conditions"):
+        report.push_falls(t, "p", ("flat_60s",))
+
+
+def test_the_curve_can_run_a_later_stretch_of_tuning_seeds():
+    assert reliability.curve_seed_range(1, 3) == (1, 2, 3)
+    assert reliability.curve_seed_range(41, 44) == (41, 42, 43, 44)
+    with pytest.raises(ValueError, match=r"--first-seed must be <= 44, got 45"):
+        reliability.curve_seed_range(45, 44)
+    with pytest.raises(ValueError, match=r"--seeds must be <= 99, got 100"):
+        reliability.curve_seed_range(1, 100)
+
+
 def test_a_partial_curve_run_replaces_only_its_planners_rows(tmp_path, monkeypatch):
     path = tmp_path / "mpc_compute.csv"
     old = pd.concat([_table(1, 0).assign(planner="a"), _table(2, 0).assign(planner="b")])

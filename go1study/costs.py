@@ -123,7 +123,7 @@ def _height(b: RolloutBatch) -> np.ndarray:
 
 def _gait(b: RolloutBatch) -> np.ndarray:
     p = b.params
-    ref = gait.trot_reference_heights(b.phase(), p.swing_height_m)
+    ref = gait.trot_reference_heights(b.phase(), p.swing_height_m, p.duty_factor)
     return b.feet_pos()[..., 2] - (ref + go1.FOOT_RADIUS_M)
 
 
@@ -133,7 +133,7 @@ def _contact_schedule(b: RolloutBatch) -> np.ndarray:
     # left on the ground. Foot heights alone cannot say this: a centimetre is almost free.
     p = b.params
     load = b.legs("foot_force")[..., 0]
-    stance = gait.in_stance(b.phase())
+    stance = gait.in_stance(b.phase(), p.duty_factor)
     return np.minimum(load / p.contact_force_n, 1.0) - stance
 
 
@@ -345,6 +345,9 @@ class CostParams:
     """Trot frequency of the gait schedule (Hz)."""
     swing_height_m: float = 0.03
     """Peak foot clearance of the schedule (m)."""
+    duty_factor: float = 0.5
+    """Share of the trot's cycle each foot stands in the schedule (0.5: the two diagonals swap at
+    once; above it all four feet stand between the swings)."""
     lateral_target_m: float = 0.0
     """Lateral position the ``lateral`` residual holds (m)."""
     contact_force_n: float = 40.0
@@ -369,6 +372,7 @@ class CostParams:
     (m); they stand 0.25 m apart at home and touch at about 0.04 m."""
 
     def __post_init__(self):
+        check_real("CostParams.duty_factor", self.duty_factor, min_value=0.5, max_value=0.9)
         check_real("CostParams.foot_placement_tol_m", self.foot_placement_tol_m, min_value=0.0)
         check_real("CostParams.foot_placement_gain_s", self.foot_placement_gain_s, min_value=0.0)
         check_positive("CostParams.foot_placement_max_shift_m", self.foot_placement_max_shift_m)

@@ -10,8 +10,9 @@ atomically: an interrupted sweep resumes and loses no finished trial.
 
 ``python -m go1study.reliability bars`` writes ``data/results/mpc_reliability.csv`` (the study
 planner on the evaluation seeds) and ``python -m go1study.reliability curve`` writes
-``data/ablations/mpc_compute.csv`` (the compute curve on tuning seeds); their summaries are in
-:mod:`go1study.reliability_report`.
+``data/ablations/mpc_compute.csv`` (the compute curve on tuning seeds); ``... feet`` writes
+``data/ablations/mpc_push_feet.csv`` (the feet on the ground where each push meets the walk).
+Their summaries are in :mod:`go1study.reliability_report`.
 """
 
 from __future__ import annotations
@@ -418,9 +419,11 @@ def main(argv=None) -> None:
         CURVE_CONDITIONS, curve_meta, merge_curve_rows, write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
-    p.add_argument("what", choices=("bars", "curve"),
+    p.add_argument("what", choices=("bars", "curve", "feet"),
                    help="bars: the study planner on the evaluation seeds -> data/results/mpc_reliability.csv; "
-                        "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv")
+                        "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv; "
+                        "feet: the curve's study planner's feet on the ground at each push's start, tuning seeds 1 to "
+                        "--seeds and the evaluation seeds -> data/ablations/mpc_push_feet.csv")
     p.add_argument("--planners", default=None,
                    help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)}; "
                         "default: study); "
@@ -436,6 +439,21 @@ def main(argv=None) -> None:
     p.add_argument("--cached-only", action="store_true", help="run nothing: write the table of the trials cached")
     args = p.parse_args(argv)
     cfg = default_config()
+    if args.what == "feet":
+        from go1study.experiments.results import provenance
+        from go1study.io import atomic_write_csv
+        from go1study.reliability_report import PUSH_FEET_PLANNER, PUSH_FEET_TABLE, feet_at_push
+
+        study = dataclasses.replace(curve_planners()[PUSH_FEET_PLANNER], nthread=args.threads)
+        seeds = [*curve_seed_range(args.first_seed, args.seeds or 99), *seedlib.evaluation_seeds()]
+        table = feet_at_push(study, seeds, cfg).assign(planner=PUSH_FEET_PLANNER)
+        atomic_write_csv(PUSH_FEET_TABLE, table)
+        meta = {"table": PUSH_FEET_TABLE.stem, "rows": len(table), "written_by": "python -m go1study.reliability feet",
+                "planner": config_to_dict(study), "trials": config_to_dict(cfg), **provenance()}
+        atomic_write_text(PUSH_FEET_TABLE.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+        print(table.groupby("feet_down").size().to_string())
+        print(f"wrote {PUSH_FEET_TABLE}")
+        return
     if args.what == "curve":
         conditions = args.conditions.split(",") if args.conditions else list(CURVE_CONDITIONS)
         every = curve_planners()

@@ -1,5 +1,6 @@
 """The MPC reliability study's summaries: falls by condition, the bars, the compute curve and
-its planners and table, and two diagnostics (planning-model errors, MuJoCo MPC's compute).
+its planners and table, and three diagnostics (planning-model errors, MuJoCo MPC's compute, the
+feet on the ground where each push meets the walk).
 
 The trials themselves are :mod:`go1study.reliability`'s.
 """
@@ -268,7 +269,10 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times and
     ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed);
     ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
-    Raibert's rule added (the two remedies of the legs' strikes after lateral pushes)."""
+    Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
+    ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
+    cycle (``CostParams.duty_factor``: all four feet down between the swings, where pushes that
+    met the walk on one foot or none fell most)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -301,6 +305,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(
             study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
+        "tuned_fp20_cc_cold_vi_d60": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.6)),
+        "tuned_fp20_cc_cold_vi_d65": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.65)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
@@ -360,3 +366,69 @@ def read_compute_table(path: Path | None = None) -> pd.DataFrame:
         raise FileNotFoundError(f"no compute-curve table at {path}; write it with "
                                 f"`python -m go1study.reliability curve` (about an hour on 2 cores)")
     return pd.read_csv(path)
+
+
+# ----------------------------------------------------------------------------------------
+# Where the push meets the walk: the feet on the ground at its start
+# ----------------------------------------------------------------------------------------
+PUSH_FEET_TABLE = DATA_DIR / "ablations" / "mpc_push_feet.csv"
+#: The compute curve's planner whose walks ``python -m go1study.reliability feet`` writes there.
+PUSH_FEET_PLANNER = "tuned_fp20_cc_cold_vi"
+
+
+def _feet_at_push_job(job: tuple) -> dict:
+    """The walk of one push trial up to its push's start, unpushed (module level, for the executor)."""
+    from go1study import executor
+    from go1study.reliability import scenario
+
+    planner_cfg, seed, cfg = job
+    if planner_cfg.nthread is None:
+        planner_cfg = dataclasses.replace(planner_cfg, nthread=executor.rollout_threads())
+    sc = scenario("push_+y", seed, cfg)  # every direction shares the seed's push start
+    start = sc.pushes[0].start_s
+    controller = plannerlib.MPCController(planner_cfg)
+    try:
+        traj = runner.run(controller, dataclasses.replace(sc, pushes=(), duration_s=start))
+    finally:
+        controller.close()
+    last = traj.frame.iloc[-1]
+    down = [bool(last[f"contact_{leg}"]) for leg in go1.LEGS]
+    return {"seed": seed, "push_start_s": start, "t_s": float(last["t"]), "feet_down": int(sum(down)),
+            "contacts": "".join(leg if d else "-" for leg, d in zip(("L", "R", "l", "r"), down)),
+            "walk_failed": bool(traj.failed)}
+
+
+def feet_at_push(planner_cfg: plannerlib.PlannerConfig, seeds, cfg: ReliabilityConfig | None = None, *,
+                 executor=None, progress: bool = True) -> pd.DataFrame:
+    """How many feet ``planner_cfg``'s walk has on the ground at the last log row before each seed's
+    push starts (the walk up to there is the pushed trial's: the planner does not see the push).
+
+    ``contacts`` spells the feet down as ``L R l r`` (front left, front right, rear left, rear
+    right; ``-`` for a foot in the air). A trot has two diagonal feet down; a push that meets the
+    walk on one foot or none has less to push back with."""
+    from go1study import executor as executorlib
+
+    cfg = default_config() if cfg is None else cfg
+    jobs = [(planner_cfg, int(s), cfg) for s in seeds]
+    rows = executorlib.run(_feet_at_push_job, jobs, executor=executor, progress=progress, desc="walks to the push")
+    failed = [r for r in rows if isinstance(r, executorlib.TrialFailure)]
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(jobs)} walks to the push raised; the first: {failed[0]}")
+    return pd.DataFrame(rows)
+
+
+def falls_by_feet_down(trials: pd.DataFrame, feet: pd.DataFrame, planner: str,
+                       conditions=("push_+y", "push_-y")) -> pd.DataFrame:
+    """``planner``'s push falls in ``conditions`` against the feet down at the push's start
+    (:func:`feet_at_push`, joined on the seed): k of n with a Wilson interval per count of feet."""
+    for c in conditions:
+        check_choice("conditions", c, PUSH_CONDITIONS)
+    p = trials[(trials["planner"] == planner) & trials["condition"].isin(conditions)]
+    m = p.merge(feet[["seed", "feet_down"]], on="seed", how="inner")
+    rows = []
+    for n_feet, g in m.groupby("feet_down"):
+        k, n = int(g["failed"].sum()), len(g)
+        _, lo, hi = stats.proportion_ci(k, n)
+        rows.append({"feet_down": int(n_feet), "falls_k_of_n": stats.fmt_k_of_n(k, n), "fell": k / n,
+                     "ci_low": lo, "ci_high": hi})
+    return pd.DataFrame(rows)

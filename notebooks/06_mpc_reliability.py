@@ -23,11 +23,11 @@
 #
 # **How long it takes.** By default the notebook reads the tables that `python -m
 # go1study.reliability curve` and `... bars` wrote (`data/ablations/mpc_compute.csv` on tuning
-# seeds and `data/results/mpc_reliability.csv` on evaluation seeds), reruns one recorded fall
-# and, in the worked answers, a few walks: about 8 minutes on 2 cores in full mode (measured
-# while another job shared the machine, and before the fall was run once instead of twice). `RERUN =
-# True` repeats both sweeps (cached trial by trial, so an interrupted run resumes): about 2 hours
-# on 2 cores. Fast mode (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long.
+# seeds and `data/results/mpc_reliability.csv` on evaluation seeds, and the feet on the ground
+# at each push's start that `... feet` wrote to `data/ablations/mpc_push_feet.csv`), reruns one
+# recorded fall, three 20 s walks and, in the worked answers, a few walks: 6 minutes on 2 cores in
+# full mode (361 s measured alone). `RERUN = True` repeats the sweeps (cached trial by trial, so
+# an interrupted run resumes): about 2 hours on 2 cores. Fast mode (`GO1STUDY_FAST=1`) runs the same code on trials a second or two long.
 
 # %% tags=["parameters"]
 from go1study import fastmode, seeds
@@ -340,6 +340,17 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   `_v5` fell in 2 of its 6 walks and 5 of its 24 pushes (four with the legs touching), `_v3p03`
 #   in 2 of 6 and 7 of 24. No setting on the curve both holds every push and steadies the speed;
 #   the study keeps `_cc_cold_vi`, which fell least (with `_e10`).
+# * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
+#   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
+#   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;
+#   with `stance_width` the legs no longer touched before a fall, and the falls became the
+#   planning model's (`model_mismatch`). Differences of one or two falls in 80 rank nothing.
+# * **Nor does a trot with all four feet down between the swings.** Pushes that meet the walk on
+#   one foot or none fall most often (the section "Tuning seeds against evaluation seeds" below), so
+#   `_cc_cold_vi_d60` plans with a schedule whose feet stand 60 % of the cycle instead of half of it
+#   (`CostParams.duty_factor`). It walked its 3 tuning-seed walks without a fall and fell in 4 of its
+#   80 lateral pushes on seeds 41–80 against `_cc_cold_vi`'s 6; at 65 % (`_d65`) one of its 3
+#   walks fell, and its pushes were not run. No better either, by this count.
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
@@ -363,16 +374,6 @@ report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n",
 report.bars(study_trials, "study", TRIALS)
 
 # %% [markdown]
-# The same planner's pushes on the tuning seeds of the compute curve against these (`_cc_cold_vi`
-# of the curve), falls as k of n with Fisher's exact test (`stats.fisher_falls`):
-
-# %%
-push_gap = stats.fisher_falls(*report.push_falls(study_trials, "study"),
-                              *report.push_falls(curve_trials, "tuned_fp20_cc_cold_vi"))
-pd.DataFrame([{"a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdict(push_gap)}])[
-    ["a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3)
-
-# %% [markdown]
 # What the bars say, read from the two tables above: none of the 10 walks of 60 s fell, and each
 # walked at 0.485–0.499 m/s after its first 2 s: the walking bar is met. 4 of the 40 pushes fell, where the
 # bar allows 1 (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk
@@ -380,13 +381,67 @@ pd.DataFrame([{"a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdic
 # pushes it held, vx was back within 0.1 m/s of the command in time in 4: most came back after
 # 2.3–2.9 s and 10 not within the 3 s watched, so the 2 s recovery bar is missed by far. On
 # slippery ground and on the evaluation heightfields no walk fell (0 of 10 each).
+
+# %% [markdown]
+# ### Tuning seeds against evaluation seeds
 #
-# The push falls are not what the tuning seeds showed: the same planner fell in 1 of the 160
-# pushes of tuning seeds 1–40 and in 4 of these 40, a difference Fisher's test puts at p ≈ 0.006
-# (the table above). The settings are the same (one `ReliabilityConfig`: the same window of push times,
-# the same force), and the seeds differ only in their random draws; why the evaluation seeds fell
-# more often is open. What it does say: a planner that fell once in 160 tuning pushes did not keep
-# to the bar's 1 in 40 on seeds it was not chosen on.
+# The same planner's pushes on the tuning seeds of the compute curve (`_cc_cold_vi` of the curve:
+# the four directions on seeds 1–40, the lateral ones on seeds 1–99) against these, falls as k of
+# n with Fisher's exact test (`stats.fisher_falls`), all four directions and the lateral pushes
+# alone, then the lateral falls per stretch of 20 seeds with Wilson intervals:
+
+# %%
+LATERAL = ("push_+y", "push_-y")
+CURVE_STUDY = report.PUSH_FEET_PLANNER  # the study's planner, by its name on the compute curve
+push_gap = pd.DataFrame([
+    {"pushes": name, "a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdict(stats.fisher_falls(
+        *report.push_falls(study_trials, "study", conds), *report.push_falls(curve_trials, CURVE_STUDY, conds)))}
+    for name, conds in (("all four", reliability.PUSH_CONDITIONS), ("lateral", LATERAL))])
+push_gap[["pushes", "a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3)
+
+# %%
+both = pd.concat([curve_trials[curve_trials["planner"] == CURVE_STUDY].assign(planner="study"), study_trials])
+report.falls_by_seed_stretch(both, "study", LATERAL).round(3)
+
+# %% [markdown]
+# Where a push meets the walk matters. `python -m go1study.reliability feet` walked the same
+# planner on each seed up to its push's start, unpushed (the walk up to there is the pushed
+# trial's: the planner never sees the push coming), and counted the feet on the ground there
+# (`report.feet_at_push`, table `data/ablations/mpc_push_feet.csv`). The lateral falls against
+# that count, and the pushes that met the walk on at most one foot against the others:
+
+# %%
+if RERUN:
+    push_feet = report.feet_at_push(planner.study(), sorted(set(study_trials["seed"])), TRIALS)
+else:
+    push_feet = pd.read_csv(report.PUSH_FEET_TABLE)
+by_feet = report.falls_by_feet_down(both, push_feet, "study", LATERAL)
+print(by_feet.round(3).to_string(index=False))
+lateral = both[both["condition"].isin(LATERAL)].merge(push_feet[["seed", "feet_down"]], on="seed")
+few = lateral["feet_down"] <= 1
+feet_gap = stats.fisher_falls(int(lateral[few]["failed"].sum()), int(few.sum()),
+                              int(lateral[~few]["failed"].sum()), int((~few).sum()))
+print(pd.DataFrame([{"a": "at most 1 foot down", "b": "2 or more", **dataclasses.asdict(feet_gap)}])[
+    ["a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3).to_string(index=False))
+print(lateral[lateral["failed"]][["seed", "condition", "feet_down", "fall_cause"]].to_string(index=False))
+push_feet.assign(kind=np.where(push_feet["seed"] >= seeds.FIRST_EVALUATION_SEED, "evaluation", "tuning")).groupby(
+    "kind")["feet_down"].value_counts(normalize=True).unstack().round(2)
+
+# %% [markdown]
+# What the seeds say, read from the tables above. On the tuning seeds the planner fell in 7 of its
+# 278 pushes, on the evaluation seeds in 4 of 40 (Fisher's p ≈ 0.04; the lateral pushes alone, 7 of
+# 198 against 3 of 20, p ≈ 0.05). The 1 fall in 160 pushes of tuning seeds 1–40, which looked like
+# the planner's rate, came from a good stretch: seeds 41–60 fell in 5 of their 40 lateral pushes,
+# about as often as the evaluation seeds, and seeds 81–99 in none of 38. The falls cluster on
+# some seeds, and the feet say why in part: a lateral push that met the walk on at most one foot
+# fell in 7 of 56, one that met it on two feet or more in 3 of 162 (p ≈ 0.003). The planner's
+# trot is loose (on a quarter of the tuning seeds the push met it with at most one foot down,
+# where a trot has two), the evaluation seeds drew more of those moments (4 of their 10 push
+# starts), and each of their three lateral falls came at one of them. So the gap is mostly
+# which moments of the gait the pushes met, and chance; no setting differs between the two kinds
+# of seeds. Over both kinds, the planner fell in 10 of 218 lateral pushes: a rate read off one
+# stretch of 160 pushes was too optimistic, and the bar's 1 in 40 (over all four directions) is
+# not within its reach.
 
 # %% [markdown]
 # ### How steady the walk's speed is

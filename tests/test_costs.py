@@ -251,6 +251,29 @@ def test_contact_schedule_scores_each_foot_load_against_the_trot(layout):
     np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [-1.0, 0.5, 1.0, 1.0 - 1.0])
 
 
+def test_a_duty_factor_above_a_half_stands_all_four_feet_between_the_swings(layout):
+    from go1study import gait
+
+    phase = np.linspace(0.0, 1.0, 401, endpoint=False)
+    np.testing.assert_array_equal(gait.trot_reference_heights(phase, 0.03, 0.5), gait.trot_reference_heights(phase, 0.03))
+    stance = gait.in_stance(phase, 0.6)
+    # Each foot stands 60 % of the cycle; all four stand 2 × 10 % of it, never fewer than two.
+    np.testing.assert_allclose(stance.mean(axis=0), 0.6, atol=0.01)
+    assert stance.sum(axis=1).min() == 2 and np.mean(stance.sum(axis=1) == 4) == pytest.approx(0.2, abs=0.01)
+    # FL swings from phase 0 to 0.4, its arc peaking at the schedule's height midway.
+    h = gait.trot_reference_heights(np.array([0.2, 0.45]), 0.03, 0.6)
+    np.testing.assert_allclose(h[:, 0], [0.03, 0.0], atol=1e-12)
+    # The cost's gait and contact_schedule terms follow the same schedule: at phase 0.45 (t = 0.225 s)
+    # FL has landed, so a foot still up costs in gait, and a loaded one is what contact_schedule wants.
+    b = make_batch(layout, foot_force_FL=100.0, foot_force_FR=100.0, foot_force_RL=100.0, foot_force_RR=100.0)
+    b = dataclasses.replace(b, time=np.full_like(b.time, 0.225), params=costs.CostParams(duty_factor=0.6))
+    np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [0.0, 0.0, 0.0, 0.0])
+    b = dataclasses.replace(b, params=costs.CostParams())
+    np.testing.assert_allclose(residual("contact_schedule", b)[0, 0], [1.0, 0.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match=r"CostParams.duty_factor must be <= 0.9, got 0.95"):
+        costs.CostParams(duty_factor=0.95)
+
+
 def test_height_uses_the_target(layout):
     b = make_batch(layout)
     b.params = costs.CostParams(height_m=0.2)

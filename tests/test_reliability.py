@@ -222,3 +222,23 @@ def test_speed_steadiness_sees_a_stride_oscillation_that_the_mean_hides():
     assert a["slow_share"] < 0.01 and b["slow_share"] > 0.99
     with pytest.raises(ValueError, match="after_s"):
         report.speed_steadiness(steady.iloc[:10])
+
+
+def test_feet_at_push_walks_each_seed_to_its_push_start():
+    feet = report.feet_at_push(TINY, [100, 101], FAST, executor="inline", progress=False)
+    assert feet["seed"].tolist() == [100, 101]
+    for _, r in feet.iterrows():
+        assert r["push_start_s"] == reliability.push_start_s(int(r["seed"]), FAST)
+        assert r["push_start_s"] - 0.02 < r["t_s"] <= r["push_start_s"] + 1e-9
+        assert r["feet_down"] == 4 - r["contacts"].count("-") and len(r["contacts"]) == 4
+
+
+def test_falls_by_feet_down_joins_the_trials_on_their_seed():
+    trials = pd.DataFrame([{"planner": "p", "condition": c, "seed": s, "failed": s == 3 and c == "push_-y"}
+                           for s in (1, 2, 3) for c in reliability.PUSH_CONDITIONS])
+    feet = pd.DataFrame({"seed": [1, 2, 3], "feet_down": [2, 2, 1]})
+    t = report.falls_by_feet_down(trials, feet, "p")
+    assert t["feet_down"].tolist() == [1, 2] and t["falls_k_of_n"].tolist() == ["1 of 2", "0 of 4"]
+    assert t["ci_low"].iloc[0] < 0.5 < t["ci_high"].iloc[0]
+    with pytest.raises(ValueError, match="conditions"):
+        report.falls_by_feet_down(trials, feet, "p", ("uneven_20s",))

@@ -422,8 +422,8 @@ def main(argv=None) -> None:
     p.add_argument("what", choices=("bars", "curve", "feet"),
                    help="bars: the study planner on the evaluation seeds -> data/results/mpc_reliability.csv; "
                         "curve: the compute curve on tuning seeds -> data/ablations/mpc_compute.csv; "
-                        "feet: the curve's study planner's feet on the ground at each push's start, tuning seeds 1 to "
-                        "--seeds and the evaluation seeds -> data/ablations/mpc_push_feet.csv")
+                        "feet: the feet on the ground at each push's start of curve planners (default: the study's, "
+                        "on the evaluation seeds too), tuning seeds 1 to --seeds -> data/ablations/mpc_push_feet.csv")
     p.add_argument("--planners", default=None,
                    help=f"bars: comma-separated presets of go1study.planner ({', '.join(plannerlib.PRESETS)}; "
                         "default: study); "
@@ -440,19 +440,16 @@ def main(argv=None) -> None:
     args = p.parse_args(argv)
     cfg = default_config()
     if args.what == "feet":
-        from go1study.experiments.results import provenance
-        from go1study.io import atomic_write_csv
-        from go1study.reliability_report import PUSH_FEET_PLANNER, PUSH_FEET_TABLE, feet_at_push
+        from go1study.reliability_report import PUSH_FEET_PLANNER, write_push_feet
 
-        study = dataclasses.replace(curve_planners()[PUSH_FEET_PLANNER], nthread=args.threads)
-        seeds = [*curve_seed_range(args.first_seed, args.seeds or 99), *seedlib.evaluation_seeds()]
-        table = feet_at_push(study, seeds, cfg).assign(planner=PUSH_FEET_PLANNER)
-        atomic_write_csv(PUSH_FEET_TABLE, table)
-        meta = {"table": PUSH_FEET_TABLE.stem, "rows": len(table), "written_by": "python -m go1study.reliability feet",
-                "planner": config_to_dict(study), "trials": config_to_dict(cfg), **provenance()}
-        atomic_write_text(PUSH_FEET_TABLE.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
-        print(table.groupby("feet_down").size().to_string())
-        print(f"wrote {PUSH_FEET_TABLE}")
+        every = curve_planners()
+        names = [n for n in (args.planners or PUSH_FEET_PLANNER).split(",") if n]
+        for n in names:
+            check_choice("--planners", n, every)
+        table, path = write_push_feet({n: dataclasses.replace(every[n], nthread=args.threads) for n in names},
+                                      curve_seed_range(args.first_seed, args.seeds or 99), cfg)
+        print(table.groupby(["planner", "feet_down"]).size().unstack(fill_value=0).to_string())
+        print(f"wrote {path}")
         return
     if args.what == "curve":
         conditions = args.conditions.split(",") if args.conditions else list(CURVE_CONDITIONS)

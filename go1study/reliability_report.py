@@ -272,7 +272,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
     ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
     cycle (``CostParams.duty_factor``: all four feet down between the swings, where pushes that
-    met the walk on one foot or none fell most)."""
+    met the walk on one foot or none fell most), and ``_cc_cold_vi_g300`` weighs the ``gait`` term
+    twice (300: the feet held closer to the trot's schedule)."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -307,6 +308,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
             study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
         "tuned_fp20_cc_cold_vi_d60": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.6)),
         "tuned_fp20_cc_cold_vi_d65": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.65)),
+        "tuned_fp20_cc_cold_vi_g300": dataclasses.replace(study, cost=cc.with_weight("gait", 300.0)),
         "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
         "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
@@ -432,3 +434,30 @@ def falls_by_feet_down(trials: pd.DataFrame, feet: pd.DataFrame, planner: str,
         rows.append({"feet_down": int(n_feet), "falls_k_of_n": stats.fmt_k_of_n(k, n), "fell": k / n,
                      "ci_low": lo, "ci_high": hi})
     return pd.DataFrame(rows)
+
+
+def write_push_feet(planners: dict[str, plannerlib.PlannerConfig], tuning_seeds, cfg: ReliabilityConfig | None = None,
+                    *, path: Path | None = None) -> tuple[pd.DataFrame, Path]:
+    """:func:`feet_at_push` of each named curve planner on ``tuning_seeds`` (and, for
+    :data:`PUSH_FEET_PLANNER`, the evaluation seeds), merged into the table at ``path`` (default
+    :data:`PUSH_FEET_TABLE`) per (planner, seed) and written atomically with its meta."""
+    from go1study.experiments.results import provenance
+    from go1study.io import atomic_write_csv
+
+    cfg = default_config() if cfg is None else cfg
+    path = PUSH_FEET_TABLE if path is None else Path(path)
+    new = pd.concat([feet_at_push(p, [*tuning_seeds, *(seedlib.evaluation_seeds() if n == PUSH_FEET_PLANNER else ())],
+                                  cfg).assign(planner=n) for n, p in planners.items()], ignore_index=True)
+    configs = {n: config_to_dict(p) for n, p in planners.items()}
+    if path.is_file():
+        old = pd.read_csv(path)
+        replaced = old.set_index(["planner", "seed"]).index.isin(new.set_index(["planner", "seed"]).index)
+        new = pd.concat([old[~replaced], new], ignore_index=True)
+        old_meta = path.with_suffix(".meta.json")
+        if old_meta.is_file():
+            configs = {**json.loads(old_meta.read_text()).get("planners", {}), **configs}
+    atomic_write_csv(path, new)
+    meta = {"table": path.stem, "rows": len(new), "written_by": "python -m go1study.reliability feet",
+            "planners": configs, "trials": config_to_dict(cfg), **provenance()}
+    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+    return new, path

@@ -412,19 +412,21 @@ report.falls_by_seed_stretch(both, "study", LATERAL).round(3)
 
 # %%
 if RERUN:
-    push_feet = report.feet_at_push(planner.study(), sorted(set(study_trials["seed"])), TRIALS)
+    push_feet = report.feet_at_push(planner.study(), sorted(set(study_trials["seed"])), TRIALS).assign(
+        planner=CURVE_STUDY)
 else:
     push_feet = pd.read_csv(report.PUSH_FEET_TABLE)
-by_feet = report.falls_by_feet_down(both, push_feet, "study", LATERAL)
+study_feet = push_feet[push_feet["planner"] == CURVE_STUDY]
+by_feet = report.falls_by_feet_down(both, study_feet, "study", LATERAL)
 print(by_feet.round(3).to_string(index=False))
-lateral = both[both["condition"].isin(LATERAL)].merge(push_feet[["seed", "feet_down"]], on="seed")
+lateral = both[both["condition"].isin(LATERAL)].merge(study_feet[["seed", "feet_down"]], on="seed")
 few = lateral["feet_down"] <= 1
 feet_gap = stats.fisher_falls(int(lateral[few]["failed"].sum()), int(few.sum()),
                               int(lateral[~few]["failed"].sum()), int((~few).sum()))
 print(pd.DataFrame([{"a": "at most 1 foot down", "b": "2 or more", **dataclasses.asdict(feet_gap)}])[
     ["a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3).to_string(index=False))
 print(lateral[lateral["failed"]][["seed", "condition", "feet_down", "fall_cause"]].to_string(index=False))
-push_feet.assign(kind=np.where(push_feet["seed"] >= seeds.FIRST_EVALUATION_SEED, "evaluation", "tuning")).groupby(
+study_feet.assign(kind=np.where(study_feet["seed"] >= seeds.FIRST_EVALUATION_SEED, "evaluation", "tuning")).groupby(
     "kind")["feet_down"].value_counts(normalize=True).unstack().round(2)
 
 # %% [markdown]
@@ -442,6 +444,29 @@ push_feet.assign(kind=np.where(push_feet["seed"] >= seeds.FIRST_EVALUATION_SEED,
 # of seeds. Over both kinds, the planner fell in 10 of 218 lateral pushes: a rate read off one
 # stretch of 160 pushes was too optimistic, and the bar's 1 in 40 (over all four directions) is
 # not within its reach.
+
+# %% [markdown]
+# Does the trot whose feet stand 60 % of the cycle (`_cc_cold_vi_d60` of the curve) put more feet
+# down where the pushes land? The share of its push starts by feet down on the tuning seeds it was
+# walked on, beside the study's planner on the same seeds, and its lateral falls by feet down:
+
+# %%
+D60 = "tuned_fp20_cc_cold_vi_d60"
+d60_feet = push_feet[push_feet["planner"] == D60]
+if len(d60_feet):
+    same_seeds = push_feet[push_feet["seed"].isin(d60_feet["seed"]) & push_feet["planner"].isin([CURVE_STUDY, D60])]
+    print(same_seeds.groupby("planner")["feet_down"].value_counts(normalize=True).unstack(fill_value=0).round(2))
+    print(report.falls_by_feet_down(curve_trials, d60_feet, D60, LATERAL).round(3).to_string(index=False))
+else:
+    print(f"no walks of {D60} in the feet table: `python -m go1study.reliability feet --planners {D60}` writes them")
+
+# %% [markdown]
+# Read from the two tables above: planned to a 60 % schedule, the walk met more of the pushes on
+# three or four feet (about 27 % of the push starts against 14 %), but about as many on one foot
+# or none (about a third, as before); its four lateral falls came on one foot (two of them), on
+# two and on three, too few to say more. The schedule in the cost is not the gait the planner
+# walks: its feet leave the ground and land off the schedule, and a longer stance in the schedule
+# does not remove the moments on one foot.
 
 # %% [markdown]
 # ### How steady the walk's speed is

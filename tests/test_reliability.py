@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pandas as pd
@@ -242,3 +243,14 @@ def test_falls_by_feet_down_joins_the_trials_on_their_seed():
     assert t["ci_low"].iloc[0] < 0.5 < t["ci_high"].iloc[0]
     with pytest.raises(ValueError, match="conditions"):
         report.falls_by_feet_down(trials, feet, "p", ("uneven_20s",))
+
+
+def test_the_feet_table_merges_each_planners_walks(tmp_path):
+    path = tmp_path / "feet.csv"
+    report.write_push_feet({"a": TINY}, (1, 2), FAST, path=path)
+    table, _ = report.write_push_feet({"b": TINY, "a": TINY}, (2,), FAST, path=path)
+    assert sorted(zip(table["planner"], table["seed"])) == [("a", 1), ("a", 2), ("b", 2)]
+    # The same walks give the same feet, whichever run wrote them.
+    assert table[table["seed"] == 2].groupby("planner")["contacts"].first().nunique() == 1
+    meta = json.loads(path.with_suffix(".meta.json").read_text())
+    assert set(meta["planners"]) == {"a", "b"} and meta["rows"] == 3

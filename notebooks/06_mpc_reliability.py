@@ -350,7 +350,9 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   `_cc_cold_vi_d60` plans with a schedule whose feet stand 60 % of the cycle instead of half of it
 #   (`CostParams.duty_factor`). It walked its 3 tuning-seed walks without a fall and fell in 4 of its
 #   80 lateral pushes on seeds 41–80 against `_cc_cold_vi`'s 6; at 65 % (`_d65`) one of its 3
-#   walks fell, and its pushes were not run. No better either, by this count.
+#   walks fell, and its pushes were not run. No better either, by this count. Holding the feet
+#   closer to the schedule with the `gait` term weighed twice (`_cc_cold_vi_g300`) did worse: 11
+#   of the same 80 lateral pushes fell (its walks were not run).
 
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds

@@ -29,7 +29,7 @@ def trot_reference_heights(phase, swing_height_m: float, duty_factor: float = 0.
         raise ValueError(f"duty_factor must be in (0, 1), the share of the cycle a foot stands, got {duty_factor!r}")
     swing = 1.0 - duty_factor
     u = np.mod(np.asarray(phase)[..., None] + TROT_OFFSETS, 1.0)
-    return swing_height_m * np.where(u < swing, np.sin(np.pi * np.minimum(u / swing, 1.0)), 0.0)
+    return swing_height_m * np.where(u < swing, np.sin(np.pi * u / swing), 0.0)
 
 
 def in_stance(phase, duty_factor: float = 0.5) -> np.ndarray:

@@ -311,14 +311,20 @@ def trials_dir() -> Path:
     return cache_dir() / "reliability"
 
 
+def with_rollout_threads(planner_cfg: plannerlib.PlannerConfig) -> plannerlib.PlannerConfig:
+    """``planner_cfg`` with its thread count set where it is None: the executor's share of the
+    cores for one worker's rollouts."""
+    if planner_cfg.nthread is not None:
+        return planner_cfg
+    from go1study import executor
+
+    return dataclasses.replace(planner_cfg, nthread=executor.rollout_threads())
+
+
 def _run_job(job: tuple) -> dict:
     """One trial of :func:`sweep` (module level, so that process back-ends can pickle it)."""
     label, planner_cfg, condition, seed, cfg = job
-    if planner_cfg.nthread is None:
-        from go1study import executor
-
-        planner_cfg = dataclasses.replace(planner_cfg, nthread=executor.rollout_threads())
-    return trial_row(label, planner_cfg, condition, seed, cfg)
+    return trial_row(label, with_rollout_threads(planner_cfg), condition, seed, cfg)
 
 
 def sweep(planners: dict[str, plannerlib.PlannerConfig], conditions=CONDITIONS, seeds=(100,), *,

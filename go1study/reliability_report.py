@@ -69,12 +69,24 @@ def bars(table: pd.DataFrame, planner: str, cfg: ReliabilityConfig | None = None
     return pd.DataFrame(rows)
 
 
+def _pushes(table: pd.DataFrame, planner: str, conditions) -> pd.DataFrame:
+    """``planner``'s rows of ``table`` in the push ``conditions`` (each checked)."""
+    for c in conditions:
+        check_choice("conditions", c, PUSH_CONDITIONS)
+    return table[(table["planner"] == planner) & table["condition"].isin(conditions)]
+
+
+def _k_of_n(group: pd.DataFrame) -> dict:
+    """A group's falls as k of n, their share and its Wilson interval."""
+    k, n = int(group["failed"].sum()), len(group)
+    _, lo, hi = stats.proportion_ci(k, n)
+    return {"falls_k_of_n": stats.fmt_k_of_n(k, n), "fell": k / n, "ci_low": lo, "ci_high": hi}
+
+
 def push_falls(table: pd.DataFrame, planner: str, conditions=PUSH_CONDITIONS) -> tuple[int, int]:
     """How many of ``planner``'s pushes in ``table`` fell, and how many there were (of
     ``conditions``: by default all four directions)."""
-    for c in conditions:
-        check_choice("conditions", c, PUSH_CONDITIONS)
-    p = table[(table["planner"] == planner) & table["condition"].isin(conditions)]
+    p = _pushes(table, planner, conditions)
     return int(p["failed"].sum()), len(p)
 
 
@@ -84,20 +96,13 @@ def falls_by_seed_stretch(table: pd.DataFrame, planner: str, conditions=PUSH_CON
     21-40, ...; the evaluation seeds from 100 on in their own stretches): k of n with a Wilson
     interval, to show whether falls cluster on some seeds."""
     width = check_int("width", width, min_value=1)
-    for c in conditions:
-        check_choice("conditions", c, PUSH_CONDITIONS)
-    p = table[(table["planner"] == planner) & table["condition"].isin(conditions)]
+    p = _pushes(table, planner, conditions)
     first = seedlib.FIRST_EVALUATION_SEED
     start = np.where(p["seed"] < first, ((p["seed"] - 1) // width) * width + 1,
                      first + ((p["seed"] - first) // width) * width)
-    rows = []
-    for s0, g in p.groupby(start):
-        k, n = int(g["failed"].sum()), len(g)
-        _, lo, hi = stats.proportion_ci(k, n)
-        rows.append({"seeds": f"{int(g['seed'].min())}-{int(g['seed'].max())}",
-                     "kind": "evaluation" if s0 >= first else "tuning", "falls_k_of_n": stats.fmt_k_of_n(k, n),
-                     "fell": k / n, "ci_low": lo, "ci_high": hi})
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"seeds": f"{int(g['seed'].min())}-{int(g['seed'].max())}",
+                          "kind": "evaluation" if s0 >= first else "tuning", **_k_of_n(g)}
+                         for s0, g in p.groupby(start)])
 
 
 def speed_steadiness(frame: pd.DataFrame, cfg: ReliabilityConfig | None = None, *, after_s: float = 5.0,
@@ -353,10 +358,14 @@ def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFram
     replaced by ``new``'s rows: adding a planner or seeds to the curve runs only those trials (the
     meta's ``planner_commits`` says which commit last ran each planner)."""
     path = COMPUTE_TABLE if path is None else Path(path)
+    return _merge_rows(path, new, ["planner", "condition", "seed"])
+
+
+def _merge_rows(path: Path, new: pd.DataFrame, key: list[str]) -> pd.DataFrame:
+    """The table at ``path`` (if any) with its rows whose ``key`` is in ``new`` replaced by ``new``'s."""
     if not path.is_file():
         return new
     old = pd.read_csv(path)
-    key = ["planner", "condition", "seed"]
     replaced = old.set_index(key).index.isin(new.set_index(key).index)
     return pd.concat([old[~replaced], new], ignore_index=True)
 
@@ -380,12 +389,10 @@ PUSH_FEET_PLANNER = "tuned_fp20_cc_cold_vi"
 
 def _feet_at_push_job(job: tuple) -> dict:
     """The walk of one push trial up to its push's start, unpushed (module level, for the executor)."""
-    from go1study import executor
-    from go1study.reliability import scenario
+    from go1study.reliability import scenario, with_rollout_threads
 
     planner_cfg, seed, cfg = job
-    if planner_cfg.nthread is None:
-        planner_cfg = dataclasses.replace(planner_cfg, nthread=executor.rollout_threads())
+    planner_cfg = with_rollout_threads(planner_cfg)
     sc = scenario("push_+y", seed, cfg)  # every direction shares the seed's push start
     start = sc.pushes[0].start_s
     controller = plannerlib.MPCController(planner_cfg)
@@ -419,21 +426,19 @@ def feet_at_push(planner_cfg: plannerlib.PlannerConfig, seeds, cfg: ReliabilityC
     return pd.DataFrame(rows)
 
 
+def pushes_with_feet(trials: pd.DataFrame, feet: pd.DataFrame, planner: str,
+                     conditions=("push_+y", "push_-y")) -> pd.DataFrame:
+    """``planner``'s push trials in ``conditions`` with the feet down at each push's start
+    (:func:`feet_at_push`, joined on the seed; seeds without a walk there are left out)."""
+    return _pushes(trials, planner, conditions).merge(feet[["seed", "feet_down"]], on="seed", how="inner")
+
+
 def falls_by_feet_down(trials: pd.DataFrame, feet: pd.DataFrame, planner: str,
                        conditions=("push_+y", "push_-y")) -> pd.DataFrame:
     """``planner``'s push falls in ``conditions`` against the feet down at the push's start
-    (:func:`feet_at_push`, joined on the seed): k of n with a Wilson interval per count of feet."""
-    for c in conditions:
-        check_choice("conditions", c, PUSH_CONDITIONS)
-    p = trials[(trials["planner"] == planner) & trials["condition"].isin(conditions)]
-    m = p.merge(feet[["seed", "feet_down"]], on="seed", how="inner")
-    rows = []
-    for n_feet, g in m.groupby("feet_down"):
-        k, n = int(g["failed"].sum()), len(g)
-        _, lo, hi = stats.proportion_ci(k, n)
-        rows.append({"feet_down": int(n_feet), "falls_k_of_n": stats.fmt_k_of_n(k, n), "fell": k / n,
-                     "ci_low": lo, "ci_high": hi})
-    return pd.DataFrame(rows)
+    (:func:`pushes_with_feet`): k of n with a Wilson interval per count of feet."""
+    m = pushes_with_feet(trials, feet, planner, conditions)
+    return pd.DataFrame([{"feet_down": int(n_feet), **_k_of_n(g)} for n_feet, g in m.groupby("feet_down")])
 
 
 def write_push_feet(planners: dict[str, plannerlib.PlannerConfig], tuning_seeds, cfg: ReliabilityConfig | None = None,
@@ -449,13 +454,10 @@ def write_push_feet(planners: dict[str, plannerlib.PlannerConfig], tuning_seeds,
     new = pd.concat([feet_at_push(p, [*tuning_seeds, *(seedlib.evaluation_seeds() if n == PUSH_FEET_PLANNER else ())],
                                   cfg).assign(planner=n) for n, p in planners.items()], ignore_index=True)
     configs = {n: config_to_dict(p) for n, p in planners.items()}
-    if path.is_file():
-        old = pd.read_csv(path)
-        replaced = old.set_index(["planner", "seed"]).index.isin(new.set_index(["planner", "seed"]).index)
-        new = pd.concat([old[~replaced], new], ignore_index=True)
-        old_meta = path.with_suffix(".meta.json")
-        if old_meta.is_file():
-            configs = {**json.loads(old_meta.read_text()).get("planners", {}), **configs}
+    new = _merge_rows(path, new, ["planner", "seed"])
+    old_meta = path.with_suffix(".meta.json")
+    if old_meta.is_file():
+        configs = {**json.loads(old_meta.read_text()).get("planners", {}), **configs}
     atomic_write_csv(path, new)
     meta = {"table": path.stem, "rows": len(new), "written_by": "python -m go1study.reliability feet",
             "planners": configs, "trials": config_to_dict(cfg), **provenance()}

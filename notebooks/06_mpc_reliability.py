@@ -421,7 +421,7 @@ else:
 study_feet = push_feet[push_feet["planner"] == CURVE_STUDY]
 by_feet = report.falls_by_feet_down(both, study_feet, "study", LATERAL)
 print(by_feet.round(3).to_string(index=False))
-lateral = both[both["condition"].isin(LATERAL)].merge(study_feet[["seed", "feet_down"]], on="seed")
+lateral = report.pushes_with_feet(both, study_feet, "study", LATERAL)
 few = lateral["feet_down"] <= 1
 feet_gap = stats.fisher_falls(int(lateral[few]["failed"].sum()), int(few.sum()),
                               int(lateral[~few]["failed"].sum()), int((~few).sum()))

@@ -15,11 +15,14 @@ each one's training steps/s and its speedup over the first, before the ratio
 line of the last one. ``workers`` splits the envs over one process per core
 (:class:`go1study.vecenv.WorkerVecEnv`) and trains the same numbers as
 ``dummy``; ``batched`` steps each process's share in one C call per control
-step (:mod:`go1study.batchenv`). ``--preset tuned,wide`` does the same for each preset (with every
+step (:mod:`go1study.batchenv`). ``--rollouts sb3,workers`` (the default) does the same for
+each way of collecting rollouts: stable-baselines3's loop, or the env workers running the policy
+themselves (:mod:`go1study.sampling`, only with ``batched``). ``--preset tuned,wide`` does the same for each preset (with every
 vectorized env named), so two recipes' training speeds are compared in one run; each training also
 prints how its wall time splits into rollouts and policy updates (its ``meta.json``).
 
     python benchmarks/bench_train.py [--timesteps 100000] [--raw-steps 16000] [--preset tuned,wide] [--vec-env batched]
+        [--rollouts sb3,workers]
 """
 
 from __future__ import annotations
@@ -72,6 +75,9 @@ def main() -> None:
     parser.add_argument("--vec-env", default="workers,batched",
                         help="comma-separated vectorized envs to measure side by side (dummy, workers, batched, "
                              "subproc); the first is the reference")
+    parser.add_argument("--rollouts", default="sb3,workers",
+                        help="comma-separated rollout collections to measure side by side (sb3, workers); "
+                             "workers needs --vec-env batched")
     args = parser.parse_args()
     if args.timesteps < 1 or args.raw_steps < 1:
         parser.error(f"--timesteps and --raw-steps must be >= 1, got {args.timesteps} and {args.raw_steps}")
@@ -84,6 +90,13 @@ def main() -> None:
     for kind in kinds:
         if kind not in ("dummy", "workers", "batched", "subproc"):
             parser.error(f"--vec-env: {kind!r} is not one of dummy, workers, batched, subproc")
+    collections = args.rollouts.split(",")
+    for how in collections:
+        if how not in ("sb3", "workers"):
+            parser.error(f"--rollouts: {how!r} is not one of sb3, workers")
+    runs = [(p, k, r) for p in presets for k in kinds for r in collections if r == "sb3" or k == "batched"]
+    if not runs:
+        parser.error("--rollouts workers runs only with --vec-env batched")
     overrides = {"total_timesteps": args.timesteps, "seed": args.seed}
     if args.n_envs is not None:
         overrides["n_envs"] = args.n_envs
@@ -95,12 +108,14 @@ def main() -> None:
     print(f"go1study {go1study.__version__}, mujoco {mujoco.__version__}, sb3 {stable_baselines3.__version__}, "
           f"torch {torch.__version__} ({cfg.torch_threads} thread), python {platform.python_version()}")
     first = None
-    for name, kind in [(p, k) for p in presets for k in kinds]:
-        c = dataclasses.replace(rl.PRESETS[name](), vec_env=kind, **overrides)
+    for name, kind, how in runs:
+        c = dataclasses.replace(rl.PRESETS[name](), vec_env=kind, rollouts=how, **overrides)
+        if how == "workers":
+            kind = "batched+worker_rollouts"
         if c.batch_size > c.n_steps * c.n_envs:
             c = dataclasses.replace(c, batch_size=c.n_steps * c.n_envs)
         raw, train, meta = measure(c, args.raw_steps, args.seed)
-        workers = f", {training.worker_count(c)} workers" if kind in ("workers", "batched") else ""
+        workers = f", {training.worker_count(c)} workers" if c.vec_env in ("workers", "batched") else ""
         print(f"preset {name}: {c.n_envs} envs ({kind}{workers}), n_steps {c.n_steps}, batch {c.batch_size}, "
               f"{c.n_epochs} epochs, net {list(c.net_arch)}, obs norm {c.normalize_obs}, "
               f"update threads {c.update_threads if c.update_threads is not None else c.torch_threads}")

@@ -44,6 +44,10 @@ class PPOConfig:
     numbers equal to solver tolerance) or ``subproc`` (one process each)."""
     n_workers: int = 0
     """Worker processes for ``vec_env="workers"`` or ``"batched"``; 0: one per CPU core (at most ``n_envs``)."""
+    rollouts: str = "sb3"
+    """Who collects each rollout: ``sb3`` (stable-baselines3's loop, asking the policy for every
+    control step in the training process) or ``workers`` (each env worker runs the policy on its
+    batched share, :mod:`go1study.sampling`; needs ``vec_env="batched"``)."""
     learning_rate: float = 3e-4
     """Adam step size, constant over training (so a longer run repeats a shorter one step for step)."""
     n_steps: int = 2048
@@ -86,6 +90,11 @@ class PPOConfig:
         check_int("PPOConfig.n_envs", self.n_envs, min_value=1, max_value=256)
         check_choice("PPOConfig.vec_env", self.vec_env, ("dummy", "workers", "batched", "subproc"))
         check_int("PPOConfig.n_workers", self.n_workers, min_value=0, max_value=self.n_envs)
+        check_choice("PPOConfig.rollouts", self.rollouts, ("sb3", "workers"))
+        if self.rollouts == "workers" and self.vec_env != "batched":
+            raise ValueError(f"PPOConfig.rollouts='workers' runs the policy inside the batched env's workers, so it "
+                             f"needs vec_env='batched', got vec_env={self.vec_env!r}; use rollouts='sb3' for "
+                             f"{self.vec_env!r}")
         check_positive("PPOConfig.learning_rate", self.learning_rate)
         check_int("PPOConfig.n_steps", self.n_steps, min_value=2)
         check_int("PPOConfig.batch_size", self.batch_size, min_value=2)
@@ -124,10 +133,9 @@ def tuned() -> PPOConfig:
     narrow velocity kernel ``tracking_fine`` at weight 1 and the foot-load schedule
     ``contact_schedule`` at weight 2 (the MPC's ``contact_schedule`` residual as a reward). The envs
     run batched (:mod:`go1study.batchenv`: each core's share stepped together in C, the same env as
-    ``Go1Walk-v0`` to the constraint solver's tolerance). The shipped policy was trained with
-    ``vec_env="workers"`` (:class:`go1study.vecenv.WorkerVecEnv`, the numbers of one
-    ``DummyVecEnv``), otherwise this config, in about 15 minutes on 2 cores. The variants tried
-    (reward, pushes, length, seed): ``data/ablations/ppo_recipe.csv``.
+    ``Go1Walk-v0`` to the constraint solver's tolerance), and each core's worker runs the policy on
+    its share for the rollout (``rollouts="workers"``, :mod:`go1study.sampling`). The variants
+    tried (reward, pushes, length, seed): ``data/ablations/ppo_recipe.csv``.
     """
     env = go1env.default_config()
     reward = dataclasses.replace(env.reward, alive=1.0, tracking_fine=1.0, contact_schedule=2.0)
@@ -135,6 +143,7 @@ def tuned() -> PPOConfig:
         total_timesteps=3_750_000,
         n_envs=16,
         vec_env="batched",
+        rollouts="workers",
         learning_rate=3e-4,
         n_steps=256,
         batch_size=512,
@@ -189,13 +198,13 @@ def randomized() -> PPOConfig:
     """
     cfg = tuned()
     env = dataclasses.replace(cfg.env, scene=go1.scene("uneven"), randomization=DomainRandomization(enabled=True))
-    return dataclasses.replace(cfg, env=env, vec_env="workers")
+    return dataclasses.replace(cfg, env=env, vec_env="workers", rollouts="sb3")
 
 
 def fast() -> PPOConfig:
     """:func:`tuned` shrunk for smoke runs and fast mode: 2 envs in one process, 2 048 steps (seconds).
     It proves the training loop; it does not walk."""
-    return dataclasses.replace(tuned(), total_timesteps=2048, n_envs=2, vec_env="dummy", n_steps=256,
+    return dataclasses.replace(tuned(), total_timesteps=2048, n_envs=2, vec_env="dummy", rollouts="sb3", n_steps=256,
                                batch_size=256)
 
 

@@ -1,8 +1,9 @@
 """PPO training: the vectorized env, the learning curve, and the policy folder it writes.
 
 :func:`train` runs stable-baselines3's PPO with a :class:`go1study.rl.PPOConfig` on the env it
-names (``dummy``, ``workers``, ``batched`` or ``subproc``), times its rollouts and its policy
-updates apart, and writes a folder that :class:`go1study.rl.PPOController` loads. ``python -m
+names (``dummy``, ``workers``, ``batched`` or ``subproc``; with ``rollouts="workers"``, PPO whose
+rollouts the batched env's workers collect, :mod:`go1study.sampling`), times its rollouts and its
+policy updates apart, and writes a folder that :class:`go1study.rl.PPOController` loads. ``python -m
 go1study.rl train`` is its command line.
 """
 
@@ -34,6 +35,12 @@ def make_vec_env(cfg: rl.PPOConfig):
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
+    if cfg.rollouts == "workers":
+        from go1study import sampling
+
+        venv = sampling.make(cfg.env, cfg.n_envs, n_workers=worker_count(cfg), seed=cfg.seed)
+        return VecNormalize(venv, norm_obs=cfg.normalize_obs, norm_reward=cfg.normalize_reward, gamma=cfg.gamma,
+                            clip_obs=10.0)
     if cfg.vec_env == "batched":
         from go1study import batchenv
 
@@ -132,8 +139,11 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     venv = make_vec_env(cfg)
+    # Adam's multi-tensor step: the same numbers as its default per-tensor loop, in less time.
     policy_kwargs = {"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
-                     "log_std_init": cfg.log_std_init}
+                     "log_std_init": cfg.log_std_init, "optimizer_kwargs": {"foreach": True}}
+    if cfg.rollouts == "workers":
+        from go1study.sampling import WorkerPPO as PPO
     model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
                 batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                 clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,

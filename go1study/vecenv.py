@@ -56,6 +56,9 @@ def _serve(venv: DummyVecEnv, cmd: str, data):
         return venv.get_images()
     if cmd == "close":
         return venv.close()
+    if cmd == "call":
+        name, args = data
+        return getattr(venv, name)(*args)
     raise NotImplementedError(f"WorkerVecEnv: unknown command {cmd!r}")
 
 
@@ -75,12 +78,12 @@ def _spin(conn, seconds: float = SPIN_S) -> None:
 
 def _worker(remote, parent_remote, env_fns_wrapper) -> None:
     parent_remote.close()
-    share_cls, env_fns = env_fns_wrapper.var
+    share_cls, env_fns, spin_s = env_fns_wrapper.var
     venv = share_cls(env_fns)
     try:
         while True:
             try:
-                _spin(remote)
+                _spin(remote, spin_s)
                 cmd, data = remote.recv()
             except EOFError:
                 break
@@ -144,9 +147,10 @@ class WorkerVecEnv(VecEnv):
             beside torch's threads), else ``spawn``.
         share_cls: builds one share's vectorized env from its slice of ``env_fns`` (default
             ``DummyVecEnv``; :func:`go1study.batchenv.make` passes one that steps the share in C).
+        spin_s: how long a worker polls for the next command before it blocks (:data:`SPIN_S`).
     """
 
-    def __init__(self, env_fns, n_workers=2, start_method=None, share_cls=DummyVecEnv):
+    def __init__(self, env_fns, n_workers=2, start_method=None, share_cls=DummyVecEnv, spin_s=SPIN_S):
         env_fns = list(env_fns)
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one env factory, got an empty list")
@@ -160,7 +164,7 @@ class WorkerVecEnv(VecEnv):
             ctx = mp.get_context(start_method)
             for share in self.shares[1:]:
                 remote, work_remote = ctx.Pipe()
-                fns = CloudpickleWrapper((share_cls, [env_fns[i] for i in share]))
+                fns = CloudpickleWrapper((share_cls, [env_fns[i] for i in share], spin_s))
                 proc = ctx.Process(target=_worker, args=(work_remote, remote, fns), daemon=True)
                 proc.start()
                 work_remote.close()
@@ -199,6 +203,25 @@ class WorkerVecEnv(VecEnv):
         dones = np.concatenate([r[2] for r in results])
         infos = [info for r in results for info in r[3]]
         return obs, rews, dones, infos
+
+    def call_shares(self, method_name: str, args_per_share: Sequence[tuple], *,
+                    meanwhile: Callable[[], None] | None = None) -> list[Any]:
+        """Call ``method_name(*args)`` on every share's vectorized env at once; the replies in share order.
+
+        The workers start first; this process then calls ``meanwhile()`` (if given) and runs its
+        own share, as a step does."""
+        if len(args_per_share) != len(self.remotes):
+            raise ValueError(f"call_shares needs one argument tuple per share ({len(self.remotes)}), "
+                             f"got {len(args_per_share)}")
+        for remote, args in zip(self.remotes[1:], args_per_share[1:]):
+            remote.send(("call", (method_name, tuple(args))))
+        if meanwhile is not None:
+            meanwhile()
+        replies = [getattr(self.remotes[0].venv, method_name)(*args_per_share[0])]
+        for remote in self.remotes[1:]:
+            _spin(remote)
+            replies.append(remote.recv())
+        return replies
 
     def reset(self):
         for remote, share in zip(self.remotes, self.shares):

@@ -162,7 +162,7 @@ def test_worker_processes_give_the_same_numbers():
 
 
 def test_ppo_trains_with_the_batched_env(tmp_path):
-    cfg = dataclasses.replace(rl.tuned(), vec_env="batched", n_envs=4, n_workers=2, total_timesteps=512,
+    cfg = dataclasses.replace(rl.tuned(), vec_env="batched", rollouts="sb3", n_envs=4, n_workers=2, total_timesteps=512,
                               n_steps=64, batch_size=128, n_epochs=1)
     out = rl.train(cfg, tmp_path, progress=False)
     assert (out / "model.zip").is_file()

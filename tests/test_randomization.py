@@ -135,4 +135,4 @@ def test_randomized_preset_trains_the_study_recipe_on_drawn_physics():
     cfg, base = rl.randomized(), rl.tuned()
     assert cfg.vec_env == "workers" and cfg.env.scene.name == "uneven" and cfg.env.randomization.enabled
     assert cfg.env.reward == base.env.reward and cfg.env.push == base.env.push
-    assert dataclasses.replace(cfg, env=base.env, vec_env=base.vec_env) == base
+    assert dataclasses.replace(cfg, env=base.env, vec_env=base.vec_env, rollouts=base.rollouts) == base

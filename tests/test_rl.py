@@ -57,7 +57,7 @@ def test_update_threads_apply_to_the_updates_only(tmp_path, monkeypatch):
     original = PPO.train
     monkeypatch.setattr(PPO, "train", lambda self: (seen.append(torch.get_num_threads()), original(self))[1])
     before = torch.get_num_threads()
-    rl.train(dataclasses.replace(TINY, vec_env="dummy", update_threads=2), tmp_path, progress=False)
+    rl.train(dataclasses.replace(TINY, vec_env="dummy", rollouts="sb3", update_threads=2), tmp_path, progress=False)
     assert seen == [2, 2]  # one update per rollout, on two threads
     assert torch.get_num_threads() == TINY.torch_threads
     torch.set_num_threads(before)
@@ -132,12 +132,9 @@ def test_the_shipped_policy_loads_and_acts():
     assert meta["total_timesteps"] >= rl.load_config(shipped).total_timesteps
 
 
-def test_the_shipped_policy_was_trained_with_the_tuned_preset():
-    # The shipped policy is rl.tuned() trained with the two-process vec env of the same envs; the
-    # preset now steps them batched (the same env to solver tolerance, tests/test_batchenv.py).
-    shipped = rl.load_config(paths.POLICY_DIR / "ppo_tuned")
-    assert shipped.vec_env in ("workers", "batched")
-    assert shipped == dataclasses.replace(rl.tuned(), vec_env=shipped.vec_env)
+def test_the_shipped_policies_were_trained_with_the_tuned_preset():
+    for name, seed in (("ppo_tuned", 0), ("ppo_tuned_s1", 1), ("ppo_tuned_s2", 2)):
+        assert rl.load_config(paths.POLICY_DIR / name) == dataclasses.replace(rl.tuned(), seed=seed), name
 
 
 def test_cli_trains_a_preset(tmp_path):
@@ -245,27 +242,36 @@ def test_train_rejects_a_non_config(tmp_path):
 def test_bench_train_prints_the_ratio_last():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
                           "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64",
-                          "--vec-env", "workers,batched"],
-                         capture_output=True, text=True, timeout=180, check=True)
+                          "--vec-env", "workers,batched", "--rollouts", "sb3,workers"],
+                         capture_output=True, text=True, timeout=240, check=True)
     lines = [line.strip() for line in out.stdout.strip().splitlines()]
     assert re.fullmatch(r"ratio train/raw: \d+\.\d\d", lines[-1]), lines[-1]
-    # One measurement per vectorized env, side by side, then the speedup of the second over the first.
-    assert sum(line.startswith("raw vec-env steps/s") for line in lines) == 2
-    assert sum(line.startswith("PPO training env steps/s") for line in lines) == 2
+    # One measurement per vectorized env and collection (workers collect only from the batched env),
+    # side by side, then the speedup of each over the first.
+    assert sum(line.startswith("raw vec-env steps/s") for line in lines) == 3
+    assert sum(line.startswith("PPO training env steps/s") for line in lines) == 3
     assert any(re.fullmatch(r"training speedup tuned batched/tuned workers: \d+\.\d\d", line) for line in lines)
+    assert any(re.fullmatch(r"training speedup tuned batched\+worker_rollouts/tuned workers: \d+\.\d\d", line)
+               for line in lines)
     assert sum(bool(re.fullmatch(r"of its wall time: rollouts \d+\.\d s, policy updates \d+\.\d s", line))
-               for line in lines) == 2
+               for line in lines) == 3
 
 
 def test_bench_train_compares_presets_side_by_side():
     out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
                           "--timesteps", "128", "--raw-steps", "32", "--n-envs", "2", "--n-steps", "64",
-                          "--vec-env", "batched", "--preset", "tuned,wide"],
+                          "--vec-env", "batched", "--preset", "tuned,wide", "--rollouts", "sb3"],
                          capture_output=True, text=True, timeout=180, check=True)
     lines = [line.strip() for line in out.stdout.strip().splitlines()]
     assert [line.split(":")[0] for line in lines if line.startswith("preset ")] == ["preset tuned", "preset wide"]
     assert any("update threads 0" in line for line in lines if line.startswith("preset wide"))
     assert any(re.fullmatch(r"training speedup wide batched/tuned batched: \d+\.\d\d", line) for line in lines)
+
+
+def test_bench_train_rejects_an_unknown_collection():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_train.py"),
+                          "--rollouts", "sb3,gpu"], capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0 and "'gpu'" in out.stderr and "sb3, workers" in out.stderr
 
 
 def test_bench_train_rejects_an_unknown_vec_env():

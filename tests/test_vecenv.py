@@ -13,7 +13,7 @@ from go1study.vecenv import _spin, split
 
 #: Short episodes and strong pushes, so that envs terminate and truncate (and auto-reset) within the test.
 CFG = dataclasses.replace(
-    rl.tuned(), n_envs=5, seed=7, vec_env="dummy",  # the reference the workers must match
+    rl.tuned(), n_envs=5, seed=7, vec_env="dummy", rollouts="sb3",  # the reference the workers must match
     env=dataclasses.replace(rl.tuned().env, episode_s=0.4,
                             push=go1env.PushConfig(enabled=True, min_force_n=300.0, max_force_n=400.0,
                                                    interval_s=(0.1, 0.3))))
@@ -121,7 +121,7 @@ def test_a_script_without_a_main_guard_gets_told_how_to_fix_it(tmp_path):
 
     script = tmp_path / "unguarded.py"
     script.write_text("import dataclasses\nfrom go1study import rl, training\n"
-                      "cfg = dataclasses.replace(rl.tuned(), n_envs=2, vec_env='workers', n_workers=2)\n"
+                      "cfg = dataclasses.replace(rl.tuned(), n_envs=2, vec_env='workers', rollouts='sb3', n_workers=2)\n"
                       "training.make_vec_env(cfg)\n")
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.returncode != 0

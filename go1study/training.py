@@ -23,6 +23,11 @@ from go1study import rl
 from go1study.io import atomic_write_bytes, atomic_write_text, config_to_dict
 
 
+#: How the policy's Adam steps: its multi-tensor loop, the same numbers as the default per-tensor
+#: loop in less time.
+ADAM_KWARGS = {"foreach": True}
+
+
 def worker_count(cfg: rl.PPOConfig) -> int:
     """Worker processes ``cfg`` trains with under ``vec_env="workers"`` or ``"batched"``: ``n_workers``, or
     one per core."""
@@ -139,9 +144,8 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     venv = make_vec_env(cfg)
-    # Adam's multi-tensor step: the same numbers as its default per-tensor loop, in less time.
     policy_kwargs = {"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
-                     "log_std_init": cfg.log_std_init, "optimizer_kwargs": {"foreach": True}}
+                     "log_std_init": cfg.log_std_init, "optimizer_kwargs": dict(ADAM_KWARGS)}
     if cfg.rollouts == "workers":
         from go1study.sampling import WorkerPPO as PPO
     model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,

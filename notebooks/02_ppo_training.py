@@ -21,10 +21,10 @@
 #
 # **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_tuned`)
 # and takes seconds. With `RETRAIN = True` it retrains both presets from scratch on a 2-core
-# machine: `rl.tuned()` (3.75 million steps, its envs stepped on both cores) took 15 minutes alone
-# with `vec_env="workers"`, the shipped policy's setting, and reproduced the shipped weights exactly
-# (the preset now steps its envs batched: the same env, not the same bits); `rl.paper()` (1 million
-# steps, one env, so many small updates) about 17 minutes: **about 35 minutes**. A folder that
+# machine: `rl.tuned()` (3.75 million steps, its envs stepped and its policy run on both cores)
+# takes about 10 minutes alone (its `meta.json` below records the shipped policy's own time);
+# `rl.paper()` (1 million steps, one env, so many small updates) about 17 minutes: **about 27
+# minutes**. A folder that
 # already holds a policy trained with the same config is reused. Fast mode (`GO1STUDY_FAST=1`)
 # trains `rl.fast()`, 2 048 steps on 2 envs: seconds.
 
@@ -125,9 +125,14 @@ reward
 #
 # `rl.tuned()` steps its 16 envs in two shares at once, one in this process and one in a worker
 # process, each share's physics in one `mujoco.rollout` call per control step (`vec_env="batched"`,
-# `go1study.batchenv`): the same env as `Go1Walk-v0` to the constraint solver's tolerance. The
-# shipped policy was trained with `vec_env="workers"` (`go1study.vecenv`), which trains exactly what
-# one process stepping all 16 would; `python benchmarks/bench_train.py` times the two side by side.
+# `go1study.batchenv`): the same env as `Go1Walk-v0` to the constraint solver's tolerance. Each
+# share's process also runs the policy on its own envs (a numpy copy of the network) for 16 control
+# steps at a time (`rollouts="workers"`, `go1study.sampling`), so the two cores do not wait for
+# each other on every step: stable-baselines3's own loop asks the policy for all 16 envs in this
+# process at every step. The rollout holds what that loop would store; the observation statistics
+# the policy normalizes with are refreshed every 16 steps rather than every step.
+# `python benchmarks/bench_train.py` times the ways side by side (`--vec-env workers,batched
+# --rollouts sb3,workers`).
 # A folder that already holds a policy trained with the same config is reused (`tuning.ensure_trained`).
 
 # %%
@@ -189,7 +194,7 @@ plt.show()
 #
 # Each exercise changes one field of the training config; the cell below builds the three
 # variants of the first preset in `TRAIN_PRESETS` and, with `RETRAIN` set, trains them (fast mode:
-# `rl.fast()`, seconds each; a full-size run takes about 15 minutes each on 2 cores). The measured
+# `rl.fast()`, seconds each; a full-size run takes about 10 minutes each on 2 cores). The measured
 # rows of `data/ablations/ppo_recipe.csv` answer what a full run shows:
 #
 # 1. Without training pushes the walk hardly changes, but pushes fail more often: the recipe's

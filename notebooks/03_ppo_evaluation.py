@@ -148,7 +148,8 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # penalty 20 times stronger, against the drift every `tuned` policy shows) and `randomized`
 # (`rl.randomized()`: trained on drawn physics and ground, the subject of notebook 11), and `wide`
 # (`rl.wide()`: the study's recipe with each rollout collected from 32 envs × 128 steps and the
-# policy update on both cores, which trains faster; `benchmarks/bench_train.py`). Every
+# policy update on both cores, which trained faster than the study's recipe did before the env
+# workers collected its rollouts; `benchmarks/bench_train.py`). Every
 # policy also walks 20 s on the slippery floor and on uneven ground; the bars read the flat walks
 # and the pushes only.
 

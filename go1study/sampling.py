@@ -187,6 +187,8 @@ class WorkerPPO(PPO):
                 stopped.append(True)
 
         for start in range(0, n_rollout_steps, STATS_SYNC_STEPS):
+            if stopped:  # the callback asked to stop: collect no further
+                return False
             k = min(STATS_SYNC_STEPS, n_rollout_steps - start)
             stats = (env.obs_rms.mean, env.obs_rms.var, env.epsilon, env.clip_obs) if env.norm_obs else None
             parts = workers.call_shares("collect", [(params, stats, self.gamma, k)] * n_shares, meanwhile=file_pending)

@@ -99,6 +99,26 @@ def test_ppo_trains_with_worker_rollouts_and_saves_a_loadable_policy(tmp_path):
     assert ctl.obs_mean is not None
 
 
+def test_a_callback_that_stops_ends_the_rollout_early():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class StopAt(BaseCallback):
+        def _on_step(self):
+            return self.n_calls < 3
+
+    cfg = dataclasses.replace(CFG, n_steps=4 * sampling.STATS_SYNC_STEPS)
+    venv = training.make_vec_env(cfg)
+    model = sampling.WorkerPPO("MlpPolicy", venv, n_steps=cfg.n_steps, batch_size=cfg.batch_size, device="cpu")
+    _, callback = model._setup_learn(cfg.n_steps * cfg.n_envs, StopAt())
+    assert not model.collect_rollouts(venv, callback, model.rollout_buffer, cfg.n_steps)
+    # Stopped on the third step of the first stretch, filed while the second ran; no third was run.
+    assert model.num_timesteps == 3 * cfg.n_envs
+    assert model.rollout_buffer.pos == sampling.STATS_SYNC_STEPS
+    here = venv.venv.remotes[0].venv  # the share stepped in this process
+    assert np.all(here._lifetime_steps == 2 * sampling.STATS_SYNC_STEPS)
+    venv.close()
+
+
 def test_bad_settings_say_what_is_allowed():
     with pytest.raises(ValueError, match="PPOConfig.rollouts.*'gpu'"):
         dataclasses.replace(CFG, rollouts="gpu")

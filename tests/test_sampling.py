@@ -106,7 +106,7 @@ def test_a_callback_that_stops_ends_the_rollout_early():
         def _on_step(self):
             return self.n_calls < 3
 
-    cfg = dataclasses.replace(CFG, n_steps=4 * sampling.STATS_SYNC_STEPS)
+    cfg = dataclasses.replace(CFG, n_steps=4 * sampling.STATS_SYNC_STEPS, batch_size=64)
     venv = training.make_vec_env(cfg)
     model = sampling.WorkerPPO("MlpPolicy", venv, n_steps=cfg.n_steps, batch_size=cfg.batch_size, device="cpu")
     _, callback = model._setup_learn(cfg.n_steps * cfg.n_envs, StopAt())

@@ -143,14 +143,10 @@ class PolicyShare(batchenv.BatchedVecEnv):
         return out
 
 
-def _share(items) -> PolicyShare:
-    return PolicyShare(items)
-
-
 def make(config: go1env.EnvConfig, n_envs: int, *, n_workers: int, seed: int) -> WorkerVecEnv:
     """``n_envs`` :class:`PolicyShare` envs over ``n_workers`` processes (this one included); env ``i``
     is first reset with seed ``seed + i``, as :func:`go1study.batchenv.make` seeds them."""
-    venv = WorkerVecEnv([(config, i, seed) for i in range(n_envs)], n_workers=n_workers, share_cls=_share,
+    venv = WorkerVecEnv([(config, i, seed) for i in range(n_envs)], n_workers=n_workers, share_cls=PolicyShare,
                         spin_s=WORKER_SPIN_S)
     venv.seed(seed)
     return venv

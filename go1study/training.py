@@ -147,8 +147,12 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     policy_kwargs = {"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
                      "log_std_init": cfg.log_std_init, "optimizer_kwargs": dict(ADAM_KWARGS)}
     if cfg.rollouts == "workers":
-        from go1study.sampling import WorkerPPO as PPO
-    model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+        from go1study.sampling import WorkerPPO
+
+        algorithm = WorkerPPO
+    else:
+        algorithm = PPO
+    model = algorithm("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
                 batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                 clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
                 max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",

@@ -84,6 +84,10 @@ class PPOConfig:
     """Torch threads during each policy update, while the envs wait (0: every core; None: ``torch_threads``)."""
     env: go1env.EnvConfig = field(default_factory=go1env.EnvConfig)
     """The environment trained on."""
+    checkpoint_timesteps: tuple[int, ...] = ()
+    """Timesteps after which a snapshot of the policy is saved, a policy folder each under the
+    training folder's ``checkpoints/step_<N>`` (the first rollout that starts at or past each); the
+    candidates of :mod:`go1study.checkpoints`. Empty: only the final policy."""
 
     def __post_init__(self):
         check_int("PPOConfig.total_timesteps", self.total_timesteps, min_value=1)
@@ -111,6 +115,11 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.net_arch must be a non-empty tuple of positive ints, got {self.net_arch!r}")
         if not isinstance(self.env, go1env.EnvConfig):
             raise TypeError(f"PPOConfig.env must be an EnvConfig, got {self.env!r}")
+        steps = self.checkpoint_timesteps
+        if not isinstance(steps, tuple) or not all(isinstance(n, int) and 0 < n < self.total_timesteps for n in steps) \
+                or list(steps) != sorted(set(steps)):
+            raise ValueError(f"PPOConfig.checkpoint_timesteps must be a tuple of increasing ints between 0 and "
+                             f"total_timesteps={self.total_timesteps} (exclusive), got {steps!r}")
 
 
 def paper() -> PPOConfig:
@@ -187,6 +196,21 @@ def heading() -> PPOConfig:
         cfg.env, reward=dataclasses.replace(cfg.env.reward, heading=-20.0)))
 
 
+def chosen() -> PPOConfig:
+    """:func:`heading` with six candidate policies, of which the checkpoint rule picks one.
+
+    Training saves the policy after 2.5, 2.75, 3, 3.25 and 3.5 million steps beside the final one,
+    and :func:`go1study.checkpoints.choose` keeps the candidate that does best on walks and pushes of
+    the tuning seeds, by a rule fixed before any of them was trained. Robustness to pushes swings by
+    several falls in 40 from one checkpoint of a run to the next, so the last one is a draw too.
+    """
+    return dataclasses.replace(heading(), checkpoint_timesteps=CHOSEN_CHECKPOINTS)
+
+
+#: The snapshots of :func:`chosen` (timesteps), beside the final policy.
+CHOSEN_CHECKPOINTS = (2_500_000, 2_750_000, 3_000_000, 3_250_000, 3_500_000)
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -208,7 +232,8 @@ def fast() -> PPOConfig:
                                batch_size=256)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "randomized": randomized, "fast": fast}
+PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen,
+           "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:
@@ -223,6 +248,7 @@ def load_config(policy_dir: str | Path) -> PPOConfig:
     d = json.loads((Path(policy_dir) / POLICY_FILES["config"]).read_text())
     d["env"] = env_config_from_dict(d["env"])
     d["net_arch"] = tuple(d["net_arch"])
+    d["checkpoint_timesteps"] = tuple(d.get("checkpoint_timesteps", ()))
     return PPOConfig(**d)
 
 
@@ -367,6 +393,8 @@ def main(argv=None) -> None:
     t.add_argument("--out", required=True)
     t.add_argument("--timesteps", type=int, default=None)
     t.add_argument("--seed", type=int, default=None)
+    t.add_argument("--no-choose", action="store_true",
+                   help="keep the final policy and leave the saved checkpoints unjudged (go1study.checkpoints)")
     args = p.parse_args(argv)
     cfg = PRESETS[args.preset]()
     if args.timesteps is not None:
@@ -375,6 +403,10 @@ def main(argv=None) -> None:
         cfg = dataclasses.replace(cfg, seed=args.seed)
     out = train(cfg, args.out)
     print(f"saved policy to {out}")
+    if cfg.checkpoint_timesteps and not args.no_choose:
+        from go1study import checkpoints
+
+        print(checkpoints.choose(out).to_string(index=False))
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ def make_vec_env(cfg: rl.PPOConfig):
 class _CurveCallback:
     """Collects the learning curve (one row per rollout) and drives a tqdm bar."""
 
-    def __new__(cls, total, progress, threads=(1, 1)):
+    def __new__(cls, total, progress, threads=(1, 1), snapshot=None):
         import torch
         from stable_baselines3.common.callbacks import BaseCallback
 
@@ -101,6 +101,9 @@ class _CurveCallback:
             def _on_rollout_start(self):
                 self._lap("update_wall_s")  # since the last rollout (or the start): its update
                 torch.set_num_threads(threads[0])
+                if snapshot is not None:  # the model after every update so far, as the final save
+                    snapshot(self.model, self.num_timesteps, self.rows)
+                    self.mark = time.perf_counter()  # saving is neither rollout nor update
 
             def _on_rollout_end(self):
                 self._lap("rollout_wall_s")
@@ -158,12 +161,20 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
                 max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
                 verbose=0)
     update_threads = cfg.torch_threads if cfg.update_threads is None else cfg.update_threads or (os.cpu_count() or 1)
-    callback = _CurveCallback(cfg.total_timesteps, progress, (cfg.torch_threads, update_threads))
+    t0 = time.perf_counter()
+    pending = list(cfg.checkpoint_timesteps)
+
+    def snapshot(model, timesteps, rows):
+        while pending and timesteps >= pending[0]:
+            pending.pop(0)
+            save_policy(checkpoint_dir(out, timesteps), model, venv, cfg, time.perf_counter() - t0, pd.DataFrame(rows))
+
+    callback = _CurveCallback(cfg.total_timesteps, progress, (cfg.torch_threads, update_threads),
+                              snapshot if pending else None)
     # The policy's Normal distribution checks its arguments on every step by default; they come from
     # the network, and the checks cost time on every step. The numbers do not change.
     validate = torch.distributions.Distribution._validate_args
     torch.distributions.Distribution.set_default_validate_args(False)
-    t0 = time.perf_counter()
     try:
         model.learn(total_timesteps=cfg.total_timesteps, callback=callback)
     finally:
@@ -172,6 +183,17 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows), callback.wall)
     venv.close()
     return out
+
+
+def checkpoint_dir(out: str | Path, timesteps: int) -> Path:
+    """The folder of the snapshot a training run into ``out`` saved after ``timesteps`` steps."""
+    return Path(out) / "checkpoints" / f"step_{int(timesteps):09d}"
+
+
+def checkpoint_dirs(out: str | Path) -> list[Path]:
+    """Every snapshot a training run into ``out`` saved, in the order of their timesteps."""
+    root = Path(out) / "checkpoints"
+    return sorted(d for d in root.glob("step_*") if (d / rl.POLICY_FILES["weights"]).is_file()) if root.is_dir() else []
 
 
 def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve, phases: dict | None = None) -> None:
@@ -184,6 +206,7 @@ def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve,
     from go1study.io import atomic_write_csv
     from go1study.runner import git_commit
 
+    out.mkdir(parents=True, exist_ok=True)
     # Through memory and a unique temporary file each, so that two runs writing the same folder at
     # once (two notebooks training the same config, say) cannot move each other's files.
     weights = io.BytesIO()

@@ -63,6 +63,12 @@ def test_update_threads_apply_to_the_updates_only(tmp_path, monkeypatch):
     torch.set_num_threads(before)
 
 
+def test_chosen_is_heading_with_snapshots_before_the_end():
+    cfg = rl.chosen()
+    assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()
+    assert len(cfg.checkpoint_timesteps) >= 3 and cfg.checkpoint_timesteps[-1] < cfg.total_timesteps
+
+
 def test_wide_is_tuned_with_more_shorter_segments():
     wide, tuned = rl.wide(), rl.tuned()
     assert wide.n_envs * wide.n_steps == tuned.n_envs * tuned.n_steps  # the same samples per update
@@ -225,6 +231,10 @@ BAD = {
     "empty net": ({"net_arch": ()}, ValueError, "net_arch"),
     "net of floats": ({"net_arch": (64.0, 64)}, ValueError, "net_arch"),
     "env not a config": ({"env": "flat"}, TypeError, "env"),
+    "checkpoint past the end": ({"total_timesteps": 1000, "checkpoint_timesteps": (500, 1000)}, ValueError,
+                                "checkpoint_timesteps"),
+    "checkpoints out of order": ({"checkpoint_timesteps": (2000, 1000)}, ValueError, "checkpoint_timesteps"),
+    "checkpoints a list": ({"checkpoint_timesteps": [1000]}, ValueError, "checkpoint_timesteps"),
 }
 
 

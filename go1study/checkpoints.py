@@ -1,0 +1,166 @@
+"""The checkpoint rule: which of a training run's saved policies a recipe ships.
+
+A run of a recipe with ``PPOConfig.checkpoint_timesteps`` leaves several candidate policies
+(:func:`go1study.training.checkpoint_dirs`, the final one among them). :func:`choose` runs each
+through :func:`go1study.runner.run` on walks and pushes of *tuning* seeds (never the evaluation
+seeds 100+), ranks them by :func:`rank`, and makes the winner the run's policy folder, with the
+table of every candidate's trials as ``checkpoint_choice.csv``. The rule is fixed before a run
+starts, so a shipped policy is the recipe's outcome, not a pick made on the results it reports.
+
+``python -m go1study.checkpoints DIR [DIR ...]`` applies it to training folders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from go1study import reliability, rl, training
+from go1study import seeds as seedlib
+from go1study.io import atomic_write_csv, atomic_write_text
+
+#: The file of a policy folder that records its choice, one row per candidate.
+CHOICE_FILE = "checkpoint_choice.csv"
+#: The behaviour files copied from the winning candidate into the policy folder.
+_COPIED = ("weights", "normalization")
+
+
+@dataclass(frozen=True)
+class ChoiceConfig:
+    """The trials that judge the candidates, all on tuning seeds."""
+
+    push_seeds: tuple[int, ...] = seedlib.tuning_seeds(20)
+    """Seeds of the 150 N pushes, four directions each (80 pushes)."""
+    walk_seeds: tuple[int, ...] = seedlib.tuning_seeds(5)
+    """Seeds of the flat walks."""
+    trials: reliability.ReliabilityConfig = reliability.ReliabilityConfig.paper()
+    """Lengths and pushes: the reliability study's, so the rule judges what the bars judge."""
+
+    def __post_init__(self):
+        for name in ("push_seeds", "walk_seeds"):
+            seeds = getattr(self, name)
+            if not seeds or any(seedlib.is_evaluation_seed(s) for s in seeds):
+                raise ValueError(f"ChoiceConfig.{name} must be a non-empty tuple of tuning seeds (below "
+                                 f"{seedlib.FIRST_EVALUATION_SEED}), got {seeds!r}: evaluation seeds judge "
+                                 f"the chosen policy, so they may not choose it")
+
+    @classmethod
+    def fast(cls) -> "ChoiceConfig":
+        """One seed of pushes (four) and one walk, seconds long (tests and fast mode)."""
+        return cls(push_seeds=(0,), walk_seeds=(0,), trials=reliability.ReliabilityConfig.fast())
+
+
+def default_config() -> ChoiceConfig:
+    from go1study import fastmode
+
+    return fastmode.pick(ChoiceConfig(), ChoiceConfig.fast())
+
+
+def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: float = 0.05) -> pd.DataFrame:
+    """``scores`` (one row per candidate: ``timesteps``, ``walk_falls``, ``walk_vx_min_mps``,
+    ``walk_vx_max_mps``, ``push_falls``, ``push_missed``) best first, with a ``rank`` column.
+
+    The rule: candidates whose walks all stand and keep mean vx within ``vx_tolerance_mps`` of the
+    command come first; then fewer push falls; then fewer pushes not back in the speed band in
+    time; then the later checkpoint (more training).
+    """
+    s = scores.copy()
+    s["walks_ok"] = (s["walk_falls"] == 0) & ((s["walk_vx_min_mps"] - command_vx_mps).abs() <= vx_tolerance_mps) \
+        & ((s["walk_vx_max_mps"] - command_vx_mps).abs() <= vx_tolerance_mps)
+    s = s.sort_values(["walks_ok", "push_falls", "push_missed", "timesteps"],
+                      ascending=[False, True, True, False], kind="mergesort").reset_index(drop=True)
+    s["rank"] = range(1, len(s) + 1)
+    return s
+
+
+def score(candidates: Sequence[Path], cfg: ChoiceConfig, *, executor=None, progress: bool = True) -> pd.DataFrame:
+    """Each candidate's trials, summed: one row per candidate (see :func:`rank`)."""
+    from go1study.experiments import policies
+    from go1study.experiments.specs import ppo
+
+    specs = [ppo(policy_dir=str(d), label=d.name) for d in candidates]
+    rows = policies.run_trials(specs, ["flat_60s"], cfg.walk_seeds, cfg.trials, progress=progress,
+                               executor=executor, desc="checkpoint walks")
+    rows += policies.run_trials(specs, reliability.PUSH_CONDITIONS, cfg.push_seeds, cfg.trials, progress=progress,
+                                executor=executor, desc="checkpoint pushes")
+    table = pd.DataFrame([{"candidate": spec.label, "condition": c, **out} for spec, c, _, _, out in rows])
+    out = []
+    for d in candidates:
+        g = table[table["candidate"] == d.name]
+        walks, pushes = g[g["condition"] == "flat_60s"], g[g["condition"] != "flat_60s"]
+        out.append({"candidate": d.name, "timesteps": json.loads((d / rl.POLICY_FILES["meta"]).read_text())
+                    ["total_timesteps"],
+                    "walks_n": len(walks), "walk_falls": int(walks["failed"].sum()),
+                    "walk_vx_min_mps": float(walks["mean_vx_mps"].min()),
+                    "walk_vx_max_mps": float(walks["mean_vx_mps"].max()),
+                    "pushes_n": len(pushes), "push_falls": int(pushes["failed"].sum()),
+                    "push_missed": int((~pushes["met_push_bar"].astype(bool)).sum()),
+                    "heading_drift_deg": float(walks["heading_drift_deg"].abs().mean())})
+    return pd.DataFrame(out)
+
+
+def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=None,
+           progress: bool = True) -> pd.DataFrame:
+    """Apply the rule to the training folder ``run_dir``: the winner's weights and observation
+    statistics become the folder's, ``meta.json`` records which, ``checkpoint_choice.csv`` every
+    candidate's scores. Idempotent: the final policy is kept as a candidate of its own first.
+
+    Returns:
+        the ranked table (:func:`rank`), with a ``chosen`` column.
+    """
+    cfg = default_config() if cfg is None else cfg
+    run = Path(run_dir)
+    meta_path = run / rl.POLICY_FILES["meta"]
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{run} is not a training folder ({meta_path.name} missing); train one with "
+                                f"`python -m go1study.rl train --preset chosen --out {run}`")
+    meta = json.loads(meta_path.read_text())
+    final = training.checkpoint_dir(run, meta.get("trained_timesteps", meta["total_timesteps"]))
+    if not (final / rl.POLICY_FILES["weights"]).is_file():  # the run's own final policy, before any choice
+        final.mkdir(parents=True, exist_ok=True)
+        for role in ("weights", "normalization", "config", "meta", "curve"):
+            if (run / rl.POLICY_FILES[role]).is_file():
+                shutil.copyfile(run / rl.POLICY_FILES[role], final / rl.POLICY_FILES[role])
+    candidates = training.checkpoint_dirs(run)
+    t0 = time.perf_counter()
+    ranked = rank(score(candidates, cfg, executor=executor, progress=progress))
+    ranked["chosen"] = ranked["rank"] == 1
+    winner = run / "checkpoints" / ranked.loc[0, "candidate"]
+    for role in _COPIED:
+        if (winner / rl.POLICY_FILES[role]).is_file():
+            shutil.copyfile(winner / rl.POLICY_FILES[role], run / rl.POLICY_FILES[role])
+    meta.setdefault("trained_timesteps", meta["total_timesteps"])
+    meta.update(total_timesteps=int(ranked.loc[0, "timesteps"]), chosen_checkpoint=str(ranked.loc[0, "candidate"]),
+                choice_wall_s=time.perf_counter() - t0,
+                choice_seeds={"push": list(cfg.push_seeds), "walk": list(cfg.walk_seeds)})
+    atomic_write_text(meta_path, json.dumps(meta, indent=2))
+    atomic_write_text(run / rl.POLICY_FILES["evaluation"], json.dumps({
+        "deterministic": True,
+        "why": "The recipe's checkpoint rule (go1study.checkpoints.rank), fixed before the run: of the saved "
+               "candidates, the one whose walks on tuning seeds stand with mean vx in 0.5 +/- 0.05 m/s, then the "
+               "fewest falls and misses of the speed band in the 150 N pushes of tuning seeds; the mean action."},
+        indent=2))
+    atomic_write_csv(run / CHOICE_FILE, ranked)
+    return ranked
+
+
+def main(argv=None) -> None:
+    """``python -m go1study.checkpoints DIR [DIR ...]``: the checkpoint rule on each training folder."""
+    p = argparse.ArgumentParser(prog="python -m go1study.checkpoints", description=main.__doc__)
+    p.add_argument("runs", nargs="+", help="training folders written with PPOConfig.checkpoint_timesteps")
+    args = p.parse_args(argv)
+    for run in args.runs:
+        ranked = choose(run)
+        print(run)
+        print(ranked.drop(columns=["chosen"]).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()

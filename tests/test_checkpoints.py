@@ -1,0 +1,91 @@
+"""The checkpoint rule: snapshots during training, the ranking, and the choice that ships one."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pandas as pd
+import pytest
+
+from go1study import checkpoints, rl, training
+
+#: Three rollouts of 2 envs x 64 steps, snapshots after the first and the second.
+TINY = dataclasses.replace(rl.tuned(), total_timesteps=384, n_envs=2, n_steps=64, batch_size=64, n_epochs=1,
+                           checkpoint_timesteps=(128, 256))
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    return rl.train(TINY, tmp_path_factory.mktemp("run"), progress=False)
+
+
+def test_training_saves_a_policy_folder_at_each_checkpoint(run):
+    dirs = training.checkpoint_dirs(run)
+    assert [json.loads((d / "meta.json").read_text())["total_timesteps"] for d in dirs] == [128, 256]
+    for d in dirs:
+        assert rl.load_config(d) == TINY
+        rl.PPOController(d)  # each one loads and can act
+    # Snapshots of a learning run differ from each other and from the final policy.
+    weights = {(d / "model.zip").read_bytes() for d in [*dirs, run]}
+    assert len(weights) == 3
+
+
+def _scores(**cols):
+    base = {"candidate": ["a", "b", "c"], "timesteps": [1, 2, 3], "walk_falls": [0, 0, 0],
+            "walk_vx_min_mps": [0.5] * 3, "walk_vx_max_mps": [0.5] * 3, "push_falls": [0, 0, 0],
+            "push_missed": [0, 0, 0]}
+    return pd.DataFrame({**base, **cols})
+
+
+@pytest.mark.parametrize("cols, best", [
+    ({}, "c"),  # all equal: the latest
+    ({"push_falls": [0, 1, 1]}, "a"),
+    ({"push_falls": [1, 0, 0], "push_missed": [0, 5, 2]}, "c"),
+    ({"push_falls": [0, 3, 3], "walk_falls": [1, 0, 0]}, "c"),  # a walk that fell disqualifies
+    ({"push_falls": [0, 3, 3], "walk_vx_min_mps": [0.44, 0.5, 0.5]}, "c"),  # so does a slow walk
+    ({"push_falls": [3, 0, 2], "walk_vx_max_mps": [0.5, 0.56, 0.5]}, "c"),  # and a fast one
+])
+def test_rank_prefers_walks_in_the_band_then_fewer_falls_then_fewer_misses_then_later(cols, best):
+    ranked = checkpoints.rank(_scores(**cols))
+    assert ranked.loc[0, "candidate"] == best
+    assert list(ranked["rank"]) == [1, 2, 3]
+
+
+def test_the_choice_may_not_use_evaluation_seeds():
+    with pytest.raises(ValueError, match=r"ChoiceConfig\.push_seeds.*tuning seeds"):
+        checkpoints.ChoiceConfig(push_seeds=(0, 100))
+    with pytest.raises(ValueError, match=r"ChoiceConfig\.walk_seeds"):
+        checkpoints.ChoiceConfig(walk_seeds=())
+
+
+def test_choose_ships_the_winner_and_records_every_candidate(run, tmp_path):
+    import shutil
+
+    folder = tmp_path / "run"
+    shutil.copytree(run, folder)
+    final_weights = (folder / "model.zip").read_bytes()
+    ranked = checkpoints.choose(folder, checkpoints.ChoiceConfig.fast(), progress=False)
+    # Three candidates: the two snapshots and the final policy, kept under checkpoints/ first.
+    assert len(ranked) == 3 and ranked["chosen"].sum() == 1
+    final = training.checkpoint_dir(folder, 384)
+    assert (final / "model.zip").read_bytes() == final_weights
+    winner = folder / "checkpoints" / ranked.loc[0, "candidate"]
+    assert (folder / "model.zip").read_bytes() == (winner / "model.zip").read_bytes()
+    assert (folder / "vecnormalize.pkl").read_bytes() == (winner / "vecnormalize.pkl").read_bytes()
+    meta = json.loads((folder / "meta.json").read_text())
+    assert meta["chosen_checkpoint"] == winner.name and meta["trained_timesteps"] == 384
+    assert meta["total_timesteps"] == int(ranked.loc[0, "timesteps"])
+    assert all(s < 100 for s in meta["choice_seeds"]["push"] + meta["choice_seeds"]["walk"])
+    table = pd.read_csv(folder / checkpoints.CHOICE_FILE)
+    assert list(table["candidate"]) == list(ranked["candidate"])
+    assert (table["pushes_n"] == 4).all() and (table["walks_n"] == 1).all()
+    # Idempotent: a second choice over the same candidates picks the same one.
+    again = checkpoints.choose(folder, checkpoints.ChoiceConfig.fast(), progress=False)
+    assert list(again["candidate"]) == list(ranked["candidate"])
+    assert (folder / "model.zip").read_bytes() == (winner / "model.zip").read_bytes()
+
+
+def test_choose_needs_a_training_folder(tmp_path):
+    with pytest.raises(FileNotFoundError, match="--preset chosen"):
+        checkpoints.choose(tmp_path)

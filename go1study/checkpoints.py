@@ -7,7 +7,9 @@ seeds 100+), ranks them by :func:`rank`, and makes the winner the run's policy f
 table of every candidate's trials as ``checkpoint_choice.csv``. The rule is fixed before a run
 starts, so a shipped policy is the recipe's outcome, not a pick made on the results it reports.
 
-``python -m go1study.checkpoints DIR [DIR ...]`` applies it to training folders.
+``python -m go1study.checkpoints choose DIR [DIR ...]`` applies it to training folders, and ``...
+transfer DIR ...`` writes ``data/ablations/ppo_checkpoints.csv``: every candidate on the evaluation
+seeds too, to show how far the pick on tuning seeds carries.
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ import pandas as pd
 from go1study import reliability, rl, training
 from go1study import seeds as seedlib
 from go1study.io import atomic_write_csv, atomic_write_text
+from go1study.paths import DATA_DIR
+
+ABLATION_DIR = DATA_DIR / "ablations"
 
 #: The file of a policy folder that records its choice, one row per candidate.
 CHOICE_FILE = "checkpoint_choice.csv"
@@ -82,13 +87,18 @@ def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: fl
 
 def score(candidates: Sequence[Path], cfg: ChoiceConfig, *, executor=None, progress: bool = True) -> pd.DataFrame:
     """Each candidate's trials, summed: one row per candidate (see :func:`rank`)."""
+    return _tally(candidates, cfg.walk_seeds, cfg.push_seeds, cfg.trials, executor=executor, progress=progress)
+
+
+def _tally(candidates: Sequence[Path], walk_seeds, push_seeds, trials: reliability.ReliabilityConfig, *,
+           executor=None, progress: bool = True) -> pd.DataFrame:
     from go1study.experiments import policies
     from go1study.experiments.specs import ppo
 
     specs = [ppo(policy_dir=str(d), label=d.name) for d in candidates]
-    rows = policies.run_trials(specs, ["flat_60s"], cfg.walk_seeds, cfg.trials, progress=progress,
+    rows = policies.run_trials(specs, ["flat_60s"], walk_seeds, trials, progress=progress,
                                executor=executor, desc="checkpoint walks")
-    rows += policies.run_trials(specs, reliability.PUSH_CONDITIONS, cfg.push_seeds, cfg.trials, progress=progress,
+    rows += policies.run_trials(specs, reliability.PUSH_CONDITIONS, push_seeds, trials, progress=progress,
                                 executor=executor, desc="checkpoint pushes")
     table = pd.DataFrame([{"candidate": spec.label, "condition": c, **out} for spec, c, _, _, out in rows])
     out = []
@@ -151,11 +161,68 @@ def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=Non
     return ranked
 
 
+#: Every candidate of the shipped runs on the tuning and the evaluation seeds: does the rule transfer?
+TRANSFER_TABLE = ABLATION_DIR / "ppo_checkpoints.csv"
+_SCORES = ["walks_n", "walk_falls", "walk_vx_min_mps", "walk_vx_max_mps", "pushes_n", "push_falls", "push_missed",
+           "heading_drift_deg"]
+
+
+def transfer(runs: Sequence[str | Path], n_seeds: int | None = None, *, executor=None,
+             progress: bool = True) -> pd.DataFrame:
+    """Every candidate of each chosen run (``checkpoint_choice.csv``) beside its trials on the
+    evaluation seeds (walks and pushes, as the bars): one row per (run, candidate), the tuning
+    scores as ``tuning_*`` and the evaluation ones as ``evaluation_*``. It measures how well the
+    rule's pick on tuning seeds predicts the evaluation; nothing is chosen on it."""
+    from go1study.experiments.policies import recipe_of
+
+    seeds = seedlib.evaluation_seeds(n_seeds)
+    out = []
+    for run in map(Path, runs):
+        choice_path = run / CHOICE_FILE
+        if not choice_path.is_file():
+            raise FileNotFoundError(f"{choice_path} is missing: apply the rule first "
+                                    f"(`python -m go1study.checkpoints choose {run}`)")
+        choice = pd.read_csv(choice_path)
+        dirs = [run / "checkpoints" / c for c in choice["candidate"]]
+        evaluation = _tally(dirs, seeds, seeds, reliability.default_config(), executor=executor, progress=progress)
+        merged = choice[["candidate", "timesteps", "rank", "chosen", *_SCORES]].rename(
+            columns={c: f"tuning_{c}" for c in _SCORES}).merge(
+            evaluation[["candidate", *_SCORES]].rename(columns={c: f"evaluation_{c}" for c in _SCORES}), on="candidate")
+        cfg = rl.load_config(run)
+        merged.insert(0, "policy", run.name)
+        merged.insert(0, "policy_seed", cfg.seed)
+        merged.insert(0, "recipe", recipe_of(run))
+        merged["final"] = merged["timesteps"] == merged["timesteps"].max()
+        out.append(merged)
+    return pd.concat(out, ignore_index=True)
+
+
+def write_transfer(table: pd.DataFrame, path: Path | None = None) -> Path:
+    """Write :func:`transfer`'s table atomically, with a ``.meta.json`` record."""
+    from go1study.experiments.results import provenance
+
+    path = TRANSFER_TABLE if path is None else Path(path)
+    atomic_write_csv(path, table)
+    meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.checkpoints transfer",
+            "seeds": "tuning_*: the rule's trials on tuning seeds (ChoiceConfig); evaluation_*: the same kinds of "
+                     "trials on the evaluation seeds, which chose nothing", **provenance()}
+    atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
+    return path
+
+
 def main(argv=None) -> None:
-    """``python -m go1study.checkpoints DIR [DIR ...]``: the checkpoint rule on each training folder."""
+    """``python -m go1study.checkpoints {choose,transfer} DIR [DIR ...]``: apply the checkpoint rule to
+    training folders, or measure every candidate of chosen folders on the evaluation seeds."""
     p = argparse.ArgumentParser(prog="python -m go1study.checkpoints", description=main.__doc__)
+    p.add_argument("what", choices=("choose", "transfer"),
+                   help=f"choose: the rule, in place; transfer: -> {TRANSFER_TABLE.relative_to(DATA_DIR.parent)}")
     p.add_argument("runs", nargs="+", help="training folders written with PPOConfig.checkpoint_timesteps")
     args = p.parse_args(argv)
+    if args.what == "transfer":
+        table = transfer(args.runs)
+        print(table.to_string(index=False))
+        print(f"wrote {write_transfer(table)}")
+        return
     for run in args.runs:
         ranked = choose(run)
         print(run)

@@ -89,3 +89,26 @@ def test_choose_ships_the_winner_and_records_every_candidate(run, tmp_path):
 def test_choose_needs_a_training_folder(tmp_path):
     with pytest.raises(FileNotFoundError, match="--preset chosen"):
         checkpoints.choose(tmp_path)
+
+
+def test_transfer_sets_each_candidates_evaluation_beside_its_tuning_scores(run, tmp_path):
+    import shutil
+
+    folder = tmp_path / "ppo_chosen_s0"
+    shutil.copytree(run, folder)
+    ranked = checkpoints.choose(folder, checkpoints.ChoiceConfig.fast(), progress=False)
+    table = checkpoints.transfer([folder], n_seeds=1, progress=False)
+    assert len(table) == len(ranked) == 3
+    assert set(table["candidate"]) == set(ranked["candidate"])
+    assert (table["recipe"] == "chosen").all() and (table["policy_seed"] == TINY.seed).all()
+    assert table["chosen"].sum() == 1 and table["final"].sum() == 1
+    assert table.loc[table["final"], "timesteps"].item() == 384
+    assert (table["evaluation_pushes_n"] == 4).all() and (table["evaluation_walks_n"] == 1).all()
+    assert (table["tuning_pushes_n"] == 4).all()
+    path = checkpoints.write_transfer(table, tmp_path / "t.csv")
+    assert pd.read_csv(path).shape == table.shape and path.with_suffix(".meta.json").is_file()
+
+
+def test_transfer_needs_a_chosen_folder(run):
+    with pytest.raises(FileNotFoundError, match="checkpoints choose"):
+        checkpoints.transfer([run], n_seeds=1)

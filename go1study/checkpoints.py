@@ -70,16 +70,19 @@ def default_config() -> ChoiceConfig:
 
 def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: float = 0.05) -> pd.DataFrame:
     """``scores`` (one row per candidate: ``timesteps``, ``walk_falls``, ``walk_vx_min_mps``,
-    ``walk_vx_max_mps``, ``push_falls``, ``push_missed``) best first, with a ``rank`` column.
+    ``walk_vx_max_mps``, ``push_falls``, ``push_missed``: pushes not meeting the bar, falls included)
+    best first, with ``walks_ok``, ``push_penalty`` and ``rank`` columns.
 
     The rule: candidates whose walks all stand and keep mean vx within ``vx_tolerance_mps`` of the
-    command come first; then fewer push falls; then fewer pushes not back in the speed band in
-    time; then the later checkpoint (more training).
+    command come first; then the lower ``push_penalty``, the pushes that missed the push bar (a
+    fall, or vx not back in the band in time) with each fall counted once more, since the bar
+    allows half as many falls as misses; then fewer falls; then the later checkpoint (more training).
     """
     s = scores.copy()
     s["walks_ok"] = (s["walk_falls"] == 0) & ((s["walk_vx_min_mps"] - command_vx_mps).abs() <= vx_tolerance_mps) \
         & ((s["walk_vx_max_mps"] - command_vx_mps).abs() <= vx_tolerance_mps)
-    s = s.sort_values(["walks_ok", "push_falls", "push_missed", "timesteps"],
+    s["push_penalty"] = s["push_missed"] + s["push_falls"]
+    s = s.sort_values(["walks_ok", "push_penalty", "push_falls", "timesteps"],
                       ascending=[False, True, True, False], kind="mergesort").reset_index(drop=True)
     s["rank"] = range(1, len(s) + 1)
     return s
@@ -155,7 +158,7 @@ def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=Non
         "deterministic": True,
         "why": "The recipe's checkpoint rule (go1study.checkpoints.rank), fixed before the run: of the saved "
                "candidates, the one whose walks on tuning seeds stand with mean vx in 0.5 +/- 0.05 m/s, then the "
-               "fewest falls and misses of the speed band in the 150 N pushes of tuning seeds; the mean action."},
+               "fewest 150 N pushes of tuning seeds missing the push bar (falls counted twice); the mean action."},
         indent=2))
     atomic_write_csv(run / CHOICE_FILE, ranked)
     return ranked

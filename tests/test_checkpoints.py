@@ -40,13 +40,15 @@ def _scores(**cols):
 
 @pytest.mark.parametrize("cols, best", [
     ({}, "c"),  # all equal: the latest
-    ({"push_falls": [0, 1, 1]}, "a"),
-    ({"push_falls": [1, 0, 0], "push_missed": [0, 5, 2]}, "c"),
-    ({"push_falls": [0, 3, 3], "walk_falls": [1, 0, 0]}, "c"),  # a walk that fell disqualifies
-    ({"push_falls": [0, 3, 3], "walk_vx_min_mps": [0.44, 0.5, 0.5]}, "c"),  # so does a slow walk
-    ({"push_falls": [3, 0, 2], "walk_vx_max_mps": [0.5, 0.56, 0.5]}, "c"),  # and a fast one
+    ({"push_falls": [0, 1, 1], "push_missed": [0, 1, 1]}, "a"),
+    ({"push_falls": [1, 0, 0], "push_missed": [1, 5, 3]}, "a"),  # 1 fall (penalty 2) beats 3 misses
+    ({"push_falls": [1, 0, 0], "push_missed": [1, 5, 2]}, "c"),  # and ties with 2 misses: fewer falls win
+    ({"push_falls": [2, 0, 0], "push_missed": [10, 79, 30]}, "a"),  # few falls and many misses is no winner
+    ({"push_falls": [0, 3, 3], "push_missed": [0, 3, 3], "walk_falls": [1, 0, 0]}, "c"),  # a walk fell
+    ({"push_falls": [0, 3, 3], "push_missed": [0, 3, 3], "walk_vx_min_mps": [0.44, 0.5, 0.5]}, "c"),  # too slow
+    ({"push_falls": [3, 0, 2], "push_missed": [3, 0, 2], "walk_vx_max_mps": [0.5, 0.56, 0.5]}, "c"),  # too fast
 ])
-def test_rank_prefers_walks_in_the_band_then_fewer_falls_then_fewer_misses_then_later(cols, best):
+def test_rank_prefers_walks_in_the_band_then_fewer_pushes_missing_the_bar_then_later(cols, best):
     ranked = checkpoints.rank(_scores(**cols))
     assert ranked.loc[0, "candidate"] == best
     assert list(ranked["rank"]) == [1, 2, 3]

@@ -383,7 +383,7 @@ class PPOController:
 
 
 def main(argv=None) -> None:
-    """``python -m go1study.rl train --preset tuned --out DIR [--timesteps N] [--seed S]``."""
+    """``python -m go1study.rl train --preset tuned --out DIR [--timesteps N] [--seed S] [--checkpoint-every N]``."""
     import argparse
 
     p = argparse.ArgumentParser(prog="python -m go1study.rl", description=main.__doc__)
@@ -393,6 +393,8 @@ def main(argv=None) -> None:
     t.add_argument("--out", required=True)
     t.add_argument("--timesteps", type=int, default=None)
     t.add_argument("--seed", type=int, default=None)
+    t.add_argument("--checkpoint-every", type=int, default=None,
+                   help="save a snapshot every N steps (replaces the preset's checkpoint_timesteps)")
     t.add_argument("--no-choose", action="store_true",
                    help="keep the final policy and leave the saved checkpoints unjudged (go1study.checkpoints)")
     args = p.parse_args(argv)
@@ -401,6 +403,11 @@ def main(argv=None) -> None:
         cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps)
     if args.seed is not None:
         cfg = dataclasses.replace(cfg, seed=args.seed)
+    if args.checkpoint_every is not None:
+        if args.checkpoint_every < 1:
+            p.error(f"--checkpoint-every must be a positive number of steps, got {args.checkpoint_every}")
+        cfg = dataclasses.replace(cfg, checkpoint_timesteps=tuple(range(args.checkpoint_every, cfg.total_timesteps,
+                                                                        args.checkpoint_every)))
     out = train(cfg, args.out)
     print(f"saved policy to {out}")
     if cfg.checkpoint_timesteps and not args.no_choose:

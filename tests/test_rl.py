@@ -295,3 +295,16 @@ def test_the_training_command_line_writes_a_policy(tmp_path):
                           "--out", str(tmp_path / "p")], capture_output=True, text=True, timeout=180)
     assert out.returncode == 0, out.stderr[-2000:]
     assert rl.load_config(tmp_path / "p") == dataclasses.replace(rl.fast(), total_timesteps=512)
+
+
+def test_the_training_command_line_saves_checkpoints_every_n_steps(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "go1study.rl", "train", "--preset", "fast", "--timesteps", "2048",
+                          "--checkpoint-every", "512", "--no-choose", "--out", str(tmp_path / "p")],
+                         capture_output=True, text=True, timeout=180)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert rl.load_config(tmp_path / "p").checkpoint_timesteps == (512, 1024, 1536)
+    assert [d.name for d in training.checkpoint_dirs(tmp_path / "p")] == \
+        ["step_000000512", "step_000001024", "step_000001536"]
+    bad = subprocess.run([sys.executable, "-m", "go1study.rl", "train", "--preset", "fast", "--checkpoint-every", "0",
+                          "--out", str(tmp_path / "q")], capture_output=True, text=True, timeout=180)
+    assert bad.returncode != 0 and "--checkpoint-every must be a positive" in bad.stderr

@@ -200,6 +200,33 @@ def transfer(runs: Sequence[str | Path], n_seeds: int | None = None, *, executor
     return pd.concat(out, ignore_index=True)
 
 
+def penalty_rates(table: pd.DataFrame) -> pd.DataFrame:
+    """:func:`transfer`'s table with each candidate's push penalty (:func:`rank`) per push, on the
+    tuning and on the evaluation seeds, so that trials of different counts compare."""
+    t = table.copy()
+    for side in ("tuning", "evaluation"):
+        t[f"{side}_penalty_per_push"] = (t[f"{side}_push_missed"] + t[f"{side}_push_falls"]) / t[f"{side}_pushes_n"]
+    return t
+
+
+def transfer_agreement(table: pd.DataFrame, *, n_resamples: int = 2000, seed: int = 0) -> dict:
+    """How well the tuning seeds rank the candidates as the evaluation seeds do: Spearman's rank
+    correlation of the two penalties per push over every candidate of :func:`transfer`'s table,
+    with its p-value (``scipy.stats.spearmanr``) and a paired bootstrap 95 %
+    interval (``scipy.stats.bootstrap``, candidates resampled)."""
+    from scipy import stats
+
+    t = penalty_rates(table)
+    x, y = t["tuning_penalty_per_push"].to_numpy(), t["evaluation_penalty_per_push"].to_numpy()
+    if len(x) < 3:
+        raise ValueError(f"transfer_agreement needs at least 3 candidates, got {len(x)}")
+    res = stats.spearmanr(x, y)
+    ci = stats.bootstrap((x, y), lambda a, b: stats.spearmanr(a, b).statistic, paired=True, vectorized=False,
+                         n_resamples=n_resamples, random_state=seed, method="percentile").confidence_interval
+    return {"test": "Spearman rank correlation", "n": len(x), "rho": float(res.statistic),
+            "p_value": float(res.pvalue), "ci95_low": float(ci.low), "ci95_high": float(ci.high)}
+
+
 def write_transfer(table: pd.DataFrame, path: Path | None = None) -> Path:
     """Write :func:`transfer`'s table atomically, with a ``.meta.json`` record."""
     from go1study.experiments.results import provenance

@@ -114,3 +114,29 @@ def test_transfer_sets_each_candidates_evaluation_beside_its_tuning_scores(run, 
 def test_transfer_needs_a_chosen_folder(run):
     with pytest.raises(FileNotFoundError, match="checkpoints choose"):
         checkpoints.transfer([run], n_seeds=1)
+
+
+def _transfer_table(tuning, evaluation):
+    n = len(tuning)
+    return pd.DataFrame({"candidate": [f"c{i}" for i in range(n)], "tuning_push_missed": tuning,
+                         "tuning_push_falls": [0] * n, "tuning_pushes_n": [80] * n,
+                         "evaluation_push_missed": evaluation, "evaluation_push_falls": [0] * n,
+                         "evaluation_pushes_n": [40] * n})
+
+
+def test_penalty_rates_are_per_push_with_falls_counted_twice():
+    t = _transfer_table([8, 40], [4, 20])
+    t.loc[0, "tuning_push_falls"] = 8
+    rates = checkpoints.penalty_rates(t)
+    assert list(rates["tuning_penalty_per_push"]) == [0.2, 0.5]
+    assert list(rates["evaluation_penalty_per_push"]) == [0.1, 0.5]
+
+
+def test_transfer_agreement_tells_a_ranking_that_carries_from_one_that_does_not():
+    same = checkpoints.transfer_agreement(_transfer_table([1, 5, 9, 20, 30, 44, 60], [0, 3, 4, 11, 16, 20, 35]))
+    assert same["rho"] == pytest.approx(1.0) and same["n"] == 7 and same["p_value"] < 0.01
+    flipped = checkpoints.transfer_agreement(_transfer_table([1, 5, 9, 20, 30, 44, 60], [35, 20, 16, 11, 4, 3, 0]))
+    assert flipped["rho"] == pytest.approx(-1.0)
+    assert flipped["ci95_low"] <= flipped["rho"] <= flipped["ci95_high"]
+    with pytest.raises(ValueError, match="at least 3 candidates"):
+        checkpoints.transfer_agreement(_transfer_table([1, 2], [1, 2]))

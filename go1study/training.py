@@ -161,13 +161,17 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
                 max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
                 verbose=0)
     update_threads = cfg.torch_threads if cfg.update_threads is None else cfg.update_threads or (os.cpu_count() or 1)
+    from go1study.runner import git_commit
+
+    commit = git_commit()  # the code that trains: a commit made during a long run is not it
     t0 = time.perf_counter()
     pending = list(cfg.checkpoint_timesteps)
 
     def snapshot(model, timesteps, rows):
         while pending and timesteps >= pending[0]:
             pending.pop(0)
-            save_policy(checkpoint_dir(out, timesteps), model, venv, cfg, time.perf_counter() - t0, pd.DataFrame(rows))
+            save_policy(checkpoint_dir(out, timesteps), model, venv, cfg, time.perf_counter() - t0, pd.DataFrame(rows),
+                        commit=commit)
 
     callback = _CurveCallback(cfg.total_timesteps, progress, (cfg.torch_threads, update_threads),
                               snapshot if pending else None)
@@ -180,7 +184,7 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     finally:
         torch.distributions.Distribution.set_default_validate_args(validate)
     wall = time.perf_counter() - t0
-    save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows), callback.wall)
+    save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows), callback.wall, commit=commit)
     venv.close()
     return out
 
@@ -196,8 +200,10 @@ def checkpoint_dirs(out: str | Path) -> list[Path]:
     return sorted(d for d in root.glob("step_*") if (d / rl.POLICY_FILES["weights"]).is_file()) if root.is_dir() else []
 
 
-def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve, phases: dict | None = None) -> None:
-    """Write a policy folder (:data:`go1study.rl.POLICY_FILES`): weights, normalization, config, meta, curve."""
+def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve, phases: dict | None = None, *,
+                commit: str | None = None) -> None:
+    """Write a policy folder (:data:`go1study.rl.POLICY_FILES`): weights, normalization, config, meta, curve;
+    ``commit`` is the code's git commit (default: the checkout's now)."""
     import mujoco
     import stable_baselines3
     import torch
@@ -217,7 +223,7 @@ def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve,
     atomic_write_text(out / rl.POLICY_FILES["config"], json.dumps(config_to_dict(cfg), indent=2))
     meta = {"seed": cfg.seed, "total_timesteps": int(model.num_timesteps), "wall_time_s": wall_s,
             "steps_per_s": model.num_timesteps / wall_s, **(phases or {}), "package_version": go1study.__version__,
-            "git_commit": git_commit(), "sb3_version": stable_baselines3.__version__,
+            "git_commit": commit or git_commit(), "sb3_version": stable_baselines3.__version__,
             "torch_version": torch.__version__, "mujoco_version": mujoco.__version__,
             "cpu_count": os.cpu_count()}
     atomic_write_text(out / rl.POLICY_FILES["meta"], json.dumps(meta, indent=2))

@@ -140,3 +140,15 @@ def test_transfer_agreement_tells_a_ranking_that_carries_from_one_that_does_not(
     assert flipped["ci95_low"] <= flipped["rho"] <= flipped["ci95_high"]
     with pytest.raises(ValueError, match="at least 3 candidates"):
         checkpoints.transfer_agreement(_transfer_table([1, 2], [1, 2]))
+
+
+def test_every_folder_of_a_run_records_the_commit_it_started_with(tmp_path, monkeypatch):
+    import itertools
+
+    from go1study import runner
+
+    counter = itertools.count()
+    monkeypatch.setattr(runner, "git_commit", lambda: f"commit{next(counter)}")
+    out = rl.train(TINY, tmp_path / "run", progress=False)
+    commits = {json.loads((d / "meta.json").read_text())["git_commit"] for d in [*training.checkpoint_dirs(out), out]}
+    assert commits == {"commit0"}

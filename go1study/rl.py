@@ -211,6 +211,14 @@ def chosen() -> PPOConfig:
 CHOSEN_CHECKPOINTS = (2_500_000, 2_750_000, 3_000_000, 3_250_000, 3_500_000)
 
 
+def long() -> PPOConfig:
+    """:func:`chosen` trained twice as long: 7.5 million steps, a candidate every half million from
+    4 million on, the same checkpoint rule. Twice :func:`tuned`'s training time; what it buys, per
+    candidate and on both sets of seeds: ``data/ablations/ppo_checkpoints.csv``."""
+    return dataclasses.replace(chosen(), total_timesteps=7_500_000,
+                               checkpoint_timesteps=tuple(range(4_000_000, 7_500_000, 500_000)))
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -232,7 +240,7 @@ def fast() -> PPOConfig:
                                batch_size=256)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen,
+PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
            "randomized": randomized, "fast": fast}
 
 

@@ -69,6 +69,14 @@ def test_chosen_is_heading_with_snapshots_before_the_end():
     assert len(cfg.checkpoint_timesteps) >= 3 and cfg.checkpoint_timesteps[-1] < cfg.total_timesteps
 
 
+def test_long_is_chosen_trained_twice_as_long_with_later_candidates():
+    cfg = rl.long()
+    assert cfg.total_timesteps == 2 * rl.chosen().total_timesteps
+    assert dataclasses.replace(cfg, total_timesteps=rl.chosen().total_timesteps,
+                               checkpoint_timesteps=rl.chosen().checkpoint_timesteps) == rl.chosen()
+    assert cfg.checkpoint_timesteps[0] > rl.chosen().total_timesteps
+
+
 def test_wide_is_tuned_with_more_shorter_segments():
     wide, tuned = rl.wide(), rl.tuned()
     assert wide.n_envs * wide.n_steps == tuned.n_envs * tuned.n_steps  # the same samples per update

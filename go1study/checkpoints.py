@@ -18,6 +18,7 @@ import argparse
 import json
 import shutil
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -213,29 +214,45 @@ def transfer_agreement(table: pd.DataFrame, *, n_resamples: int = 2000, seed: in
     """How well the tuning seeds rank the candidates as the evaluation seeds do: Spearman's rank
     correlation of the two penalties per push over every candidate of :func:`transfer`'s table,
     with its p-value (``scipy.stats.spearmanr``) and a paired bootstrap 95 %
-    interval (``scipy.stats.bootstrap``, candidates resampled)."""
+    interval (``scipy.stats.bootstrap``, candidates resampled). A candidate two runs share (a
+    longer run of a recipe repeats a shorter one step for step) counts once."""
     from scipy import stats
 
-    t = penalty_rates(table)
+    t = penalty_rates(table).drop_duplicates(["policy_seed", "timesteps", "tuning_penalty_per_push",
+                                              "evaluation_penalty_per_push"])
     x, y = t["tuning_penalty_per_push"].to_numpy(), t["evaluation_penalty_per_push"].to_numpy()
     if len(x) < 3:
         raise ValueError(f"transfer_agreement needs at least 3 candidates, got {len(x)}")
     res = stats.spearmanr(x, y)
-    ci = stats.bootstrap((x, y), lambda a, b: stats.spearmanr(a, b).statistic, paired=True, vectorized=False,
-                         n_resamples=n_resamples, random_state=seed, method="percentile").confidence_interval
+    with warnings.catch_warnings():  # a resample of few candidates can be constant: its rho is undefined
+        warnings.simplefilter("ignore", (stats.ConstantInputWarning, stats.DegenerateDataWarning))
+        ci = stats.bootstrap((x, y), lambda a, b: stats.spearmanr(a, b).statistic, paired=True, vectorized=False,
+                             n_resamples=n_resamples, random_state=seed, method="percentile").confidence_interval
     return {"test": "Spearman rank correlation", "n": len(x), "rho": float(res.statistic),
             "p_value": float(res.pvalue), "ci95_low": float(ci.low), "ci95_high": float(ci.high)}
 
 
-def write_transfer(table: pd.DataFrame, path: Path | None = None) -> Path:
-    """Write :func:`transfer`'s table atomically, with a ``.meta.json`` record."""
+def write_transfer(table: pd.DataFrame, runs: Sequence[str | Path] = (), path: Path | None = None, *,
+                   merge: bool = False) -> Path:
+    """Write :func:`transfer`'s table atomically, with a ``.meta.json`` record of how each of its
+    ``runs`` was trained (its config and its ``meta.json``). ``merge`` keeps the rows and records
+    of the other runs in the table at ``path``, so one new run is measured without the others."""
     from go1study.experiments.results import provenance
+    from go1study.io import config_to_dict
 
     path = TRANSFER_TABLE if path is None else Path(path)
+    trained = {Path(r).name: {"config": config_to_dict(rl.load_config(r)),
+                              "meta": json.loads((Path(r) / rl.POLICY_FILES["meta"]).read_text())} for r in runs}
+    if merge and path.is_file():
+        old = pd.read_csv(path)
+        table = pd.concat([old[~old["policy"].isin(table["policy"])], table], ignore_index=True)
+        old_meta = path.with_suffix(".meta.json")
+        if old_meta.is_file():
+            trained = {**json.loads(old_meta.read_text()).get("runs", {}), **trained}
     atomic_write_csv(path, table)
     meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.checkpoints transfer",
             "seeds": "tuning_*: the rule's trials on tuning seeds (ChoiceConfig); evaluation_*: the same kinds of "
-                     "trials on the evaluation seeds, which chose nothing", **provenance()}
+                     "trials on the evaluation seeds, which chose nothing", "runs": trained, **provenance()}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path
 
@@ -247,11 +264,13 @@ def main(argv=None) -> None:
     p.add_argument("what", choices=("choose", "transfer"),
                    help=f"choose: the rule, in place; transfer: -> {TRANSFER_TABLE.relative_to(DATA_DIR.parent)}")
     p.add_argument("runs", nargs="+", help="training folders written with PPOConfig.checkpoint_timesteps")
+    p.add_argument("--merge", action="store_true",
+                   help="transfer: keep the committed table's rows (and records) of every other run")
     args = p.parse_args(argv)
     if args.what == "transfer":
         table = transfer(args.runs)
         print(table.to_string(index=False))
-        print(f"wrote {write_transfer(table)}")
+        print(f"wrote {write_transfer(table, args.runs, merge=args.merge)}")
         return
     for run in args.runs:
         ranked = choose(run)

@@ -272,6 +272,58 @@ recipe[["variant", "changed_fields", "total_timesteps", "seed", "action", "walks
         "heldout_push_n", "heldout_push_falls", "chosen"]]
 
 # %% [markdown]
+# ### Choosing a checkpoint on tuning seeds
+#
+# Robustness to the 150 N pushes swings from one checkpoint of a run to the next, so the final
+# weights are a draw too. `rl.chosen()` tries a rule fixed before training
+# (`go1study.checkpoints`): save the policy after 2.5, 2.75, 3, 3.25 and 3.5 million steps beside
+# the final one, run each candidate on five 60 s walks and 80 pushes of *tuning* seeds 0–19, and
+# keep the one whose walks stand at 0.5 ± 0.05 m/s with the fewest pushes missing the push bar
+# (falls counted twice). `python -m go1study.checkpoints transfer` then runs every candidate on
+# the evaluation seeds too (`data/ablations/ppo_checkpoints.csv`): the table shows whether the
+# pick on tuning seeds carries over, the plot each candidate's penalty per push on both sets, and
+# the test how well the tuning seeds rank the candidates. The `long` run is `rl.heading()` with
+# training seed 0 trained for 7.5 million steps and a snapshot every 0.5 million (`python -m
+# go1study.rl train --preset heading --timesteps 7500000 --checkpoint-every 500000`): the same
+# measure against training length. `rl.long()` is that run's recipe with the rule: candidates
+# every 0.5 million steps from 4 million on. Its first 3.75 million steps are those of the
+# `chosen` run with seed 0, step for step, so their shared candidates are the same policies.
+
+# %%
+from go1study import checkpoints  # noqa: E402
+
+transfer = checkpoints.penalty_rates(pd.read_csv(checkpoints.TRANSFER_TABLE))
+transfer[["recipe", "policy_seed", "candidate", "timesteps", "rank", "chosen", "final", "tuning_walk_falls",
+          "tuning_push_falls", "tuning_push_missed", "evaluation_walk_falls", "evaluation_walk_vx_min_mps",
+          "evaluation_walk_vx_max_mps", "evaluation_push_falls", "evaluation_push_missed"]]
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+sns.scatterplot(data=transfer, x="tuning_penalty_per_push", y="evaluation_penalty_per_push", hue="recipe",
+                style="chosen", s=70, ax=axes[0])
+axes[0].plot([0, 1], [0, 1], color="grey", lw=0.8, ls="--")
+axes[0].set(xlabel="tuning seeds: penalty per push", ylabel="evaluation seeds: penalty per push",
+            title="each candidate on both sets of seeds")
+for (recipe, pseed), g in transfer.sort_values("timesteps").groupby(["recipe", "policy_seed"]):
+    axes[1].plot(g["timesteps"] / 1e6, g["evaluation_push_falls"] / g["evaluation_pushes_n"], marker="o",
+                 label=f"{recipe} s{pseed}")
+axes[1].axhline(1 / 40, color="grey", ls=":", label="bar: 1 of 40")
+axes[1].set(xlabel="training steps (millions)", ylabel="share of evaluation pushes that fell",
+            title="push falls against training length")
+axes[1].legend(fontsize=8)
+fig.tight_layout()
+pd.Series(checkpoints.transfer_agreement(transfer))
+
+# %% [markdown]
+# What the table shows, read from it: the ranking on the tuning seeds carries over (the rank
+# correlation above is close to 1), but at 3.75 million steps no candidate is robust enough for
+# the rule to find one, so `rl.chosen()`'s picks fail the push bar on the evaluation seeds for all
+# three training seeds (and seed 2's pick fell in walks). Trained twice as long, seed 0's
+# candidates from 4 million steps on fall in at most 1 of the 40 evaluation pushes, and the rule's
+# pick (7 million steps) in none, with every push back in the band. One training seed is not a
+# recipe: `rl.long()` has to show it for training seeds 1 and 2 as well.
+
+# %% [markdown]
 # ## Try it
 #
 # 1. Evaluate a policy trained in notebook 02: set `POLICY_DIR` to its folder (printed there).

@@ -107,8 +107,18 @@ def test_transfer_sets_each_candidates_evaluation_beside_its_tuning_scores(run, 
     assert table.loc[table["final"], "timesteps"].item() == 384
     assert (table["evaluation_pushes_n"] == 4).all() and (table["evaluation_walks_n"] == 1).all()
     assert (table["tuning_pushes_n"] == 4).all()
-    path = checkpoints.write_transfer(table, tmp_path / "t.csv")
-    assert pd.read_csv(path).shape == table.shape and path.with_suffix(".meta.json").is_file()
+    path = checkpoints.write_transfer(table, [folder], path=tmp_path / "t.csv")
+    assert pd.read_csv(path).shape == table.shape
+    meta = json.loads(path.with_suffix(".meta.json").read_text())
+    assert meta["runs"]["ppo_chosen_s0"]["meta"]["trained_timesteps"] == 384
+    assert meta["runs"]["ppo_chosen_s0"]["config"]["checkpoint_timesteps"] == [128, 256]
+    # Merging keeps the other runs' rows and records and replaces the run's own.
+    other = table.assign(policy="ppo_other")
+    checkpoints.write_transfer(other, [], path=path, merge=True)
+    checkpoints.write_transfer(table, [folder], path=path, merge=True)
+    merged = pd.read_csv(path)
+    assert sorted(merged["policy"].unique()) == ["ppo_chosen_s0", "ppo_other"] and len(merged) == 2 * len(table)
+    assert set(json.loads(path.with_suffix(".meta.json").read_text())["runs"]) == {"ppo_chosen_s0"}
 
 
 def test_transfer_needs_a_chosen_folder(run):
@@ -118,7 +128,8 @@ def test_transfer_needs_a_chosen_folder(run):
 
 def _transfer_table(tuning, evaluation):
     n = len(tuning)
-    return pd.DataFrame({"candidate": [f"c{i}" for i in range(n)], "tuning_push_missed": tuning,
+    return pd.DataFrame({"candidate": [f"c{i}" for i in range(n)], "policy_seed": [0] * n,
+                         "timesteps": list(range(n)), "tuning_push_missed": tuning,
                          "tuning_push_falls": [0] * n, "tuning_pushes_n": [80] * n,
                          "evaluation_push_missed": evaluation, "evaluation_push_falls": [0] * n,
                          "evaluation_pushes_n": [40] * n})
@@ -140,6 +151,9 @@ def test_transfer_agreement_tells_a_ranking_that_carries_from_one_that_does_not(
     assert flipped["ci95_low"] <= flipped["rho"] <= flipped["ci95_high"]
     with pytest.raises(ValueError, match="at least 3 candidates"):
         checkpoints.transfer_agreement(_transfer_table([1, 2], [1, 2]))
+    # The same candidate in two runs (a longer run repeats a shorter one) counts once.
+    twice = _transfer_table([1, 5, 9, 20], [0, 3, 4, 11])
+    assert checkpoints.transfer_agreement(pd.concat([twice, twice.iloc[:2]]))["n"] == 4
 
 
 def test_every_folder_of_a_run_records_the_commit_it_started_with(tmp_path, monkeypatch):

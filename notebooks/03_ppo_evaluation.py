@@ -320,8 +320,9 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # the rule to find one, so `rl.chosen()`'s picks fail the push bar on the evaluation seeds for all
 # three training seeds (and seed 2's pick fell in walks). Trained twice as long, seed 0's
 # candidates from 4 million steps on fall in at most 1 of the 40 evaluation pushes, and the rule's
-# pick (7 million steps) in none, with every push back in the band. One training seed is not a
-# recipe: `rl.long()` has to show it for training seeds 1 and 2 as well.
+# pick (7 million steps) in none, with every push back in the band. With training seed 1 the rule
+# kept the final candidate, which lost 1 of the 40 with 39 back in the band, while its other
+# candidates lost up to 8: the rule matters as much as the length. Training seed 2 is still to come.
 
 # %% [markdown]
 # ## Try it

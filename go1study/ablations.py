@@ -14,10 +14,8 @@ import pandas as pd
 
 from go1study import ablation_records as records
 from go1study.io import atomic_write_csv, atomic_write_text
-from go1study.paths import DATA_DIR
+from go1study.paths import ABLATION_DIR
 
-#: Where the tables live (committed).
-ABLATION_DIR = DATA_DIR / "ablations"
 #: The command that writes them.
 WRITE_COMMAND = "python -m go1study.ablations write"
 

@@ -28,9 +28,7 @@ import pandas as pd
 from go1study import reliability, rl, training
 from go1study import seeds as seedlib
 from go1study.io import atomic_write_csv, atomic_write_text
-from go1study.paths import DATA_DIR
-
-ABLATION_DIR = DATA_DIR / "ablations"
+from go1study.paths import ABLATION_DIR, DATA_DIR
 
 #: The file of a policy folder that records its choice, one row per candidate.
 CHOICE_FILE = "checkpoint_choice.csv"
@@ -82,11 +80,16 @@ def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: fl
     s = scores.copy()
     s["walks_ok"] = (s["walk_falls"] == 0) & ((s["walk_vx_min_mps"] - command_vx_mps).abs() <= vx_tolerance_mps) \
         & ((s["walk_vx_max_mps"] - command_vx_mps).abs() <= vx_tolerance_mps)
-    s["push_penalty"] = s["push_missed"] + s["push_falls"]
+    s["push_penalty"] = push_penalty(s["push_missed"], s["push_falls"])
     s = s.sort_values(["walks_ok", "push_penalty", "push_falls", "timesteps"],
                       ascending=[False, True, True, False], kind="mergesort").reset_index(drop=True)
     s["rank"] = range(1, len(s) + 1)
     return s
+
+
+def push_penalty(missed, falls):
+    """The rule's push score: pushes that missed the bar (falls among them), each fall counted once more."""
+    return missed + falls
 
 
 def score(candidates: Sequence[Path], cfg: ChoiceConfig, *, executor=None, progress: bool = True) -> pd.DataFrame:
@@ -206,7 +209,8 @@ def penalty_rates(table: pd.DataFrame) -> pd.DataFrame:
     tuning and on the evaluation seeds, so that trials of different counts compare."""
     t = table.copy()
     for side in ("tuning", "evaluation"):
-        t[f"{side}_penalty_per_push"] = (t[f"{side}_push_missed"] + t[f"{side}_push_falls"]) / t[f"{side}_pushes_n"]
+        t[f"{side}_penalty_per_push"] = push_penalty(t[f"{side}_push_missed"], t[f"{side}_push_falls"]) \
+            / t[f"{side}_pushes_n"]
     return t
 
 

@@ -15,6 +15,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 DATA_DIR = REPO_ROOT / "data"
 POLICY_DIR = DATA_DIR / "policies"
 RESULTS_DIR = DATA_DIR / "results"
+ABLATION_DIR = DATA_DIR / "ablations"
 NOTEBOOK_DIR = REPO_ROOT / "notebooks"
 
 

@@ -3,9 +3,11 @@
 Training itself is :mod:`go1study.training`; :func:`train` and ``python -m go1study.rl train`` call it.
 
 Presets (:data:`PRESETS`): :func:`paper`, the paper's stated hyperparameters (every other field
-stable-baselines3's default, listed explicitly); :func:`tuned`, the study's recipe (a trot-clock
-reward, random pushes during training, normalization); :func:`wide`, the same collected from more,
-shorter env segments in less wall time; :func:`heading` and :func:`randomized`, two variants.
+stable-baselines3's default, listed explicitly); :func:`tuned` (a trot-clock reward, random pushes
+during training, normalization) and its variants: :func:`wide` (more, shorter env segments),
+:func:`heading` (a stronger heading penalty), :func:`chosen` (candidate checkpoints judged on tuning
+seeds), :func:`long`, the study's recipe (:data:`STUDY_RECIPE`: ``chosen`` trained twice as long), and
+:func:`randomized` (domain randomization, a named extra controller).
 
 A trained policy is a folder: ``model.zip`` (SB3), ``vecnormalize.pkl`` (the
 observation statistics), ``config.json``, ``meta.json`` (seed, timesteps,
@@ -177,7 +179,7 @@ def wide() -> PPOConfig:
     The same samples per update, batches and epochs; the vectorized env's cost per call is paid for
     twice the envs at once, so training takes less wall time (measured side by side:
     ``benchmarks/bench_train.py --preset tuned,wide``). Shorter segments bootstrap the return from the value function
-    more often. A candidate for the study's recipe, evaluated beside it
+    more often. A variant, evaluated beside the study's recipe
     (``python -m go1study.experiments.policies``); the variants tried: ``data/ablations/ppo_recipe.csv``.
     """
     return dataclasses.replace(tuned(), n_envs=32, n_steps=128, update_threads=0)
@@ -188,8 +190,8 @@ def heading() -> PPOConfig:
 
     At the default weight a walk that has turned by 5° loses about 0.1 % of its reward, and every
     policy of :func:`tuned` drifts by several degrees a minute; at -20 the same 5° costs about as
-    much as 0.055 m/s of speed error in the narrow tracking kernel. A candidate for the study's
-    recipe, evaluated beside it (``python -m go1study.experiments.policies``).
+    much as 0.055 m/s of speed error in the narrow tracking kernel. A variant, evaluated beside the
+    study's recipe (``python -m go1study.experiments.policies``).
     """
     cfg = tuned()
     return dataclasses.replace(cfg, env=dataclasses.replace(
@@ -212,9 +214,13 @@ CHOSEN_CHECKPOINTS = (2_500_000, 2_750_000, 3_000_000, 3_250_000, 3_500_000)
 
 
 def long() -> PPOConfig:
-    """:func:`chosen` trained twice as long: 7.5 million steps, a candidate every half million from
-    4 million on, the same checkpoint rule. Twice :func:`tuned`'s training time; what it buys, per
-    candidate and on both sets of seeds: ``data/ablations/ppo_checkpoints.csv``."""
+    """The study's recipe (:data:`STUDY_RECIPE`): :func:`chosen` trained twice as long, 7.5 million
+    steps, a candidate every half million from 4 million on, the same checkpoint rule.
+
+    Twice :func:`tuned`'s training time. What it buys, per candidate and on both sets of seeds:
+    ``data/ablations/ppo_checkpoints.csv``; each shipped policy on the bars' trials:
+    ``data/results/rl_policies.csv``.
+    """
     return dataclasses.replace(chosen(), total_timesteps=7_500_000,
                                checkpoint_timesteps=tuple(range(4_000_000, 7_500_000, 500_000)))
 
@@ -267,11 +273,16 @@ POLICY_FILES = {"weights": "model.zip", "normalization": "vecnormalize.pkl", "co
 POLICY_BEHAVIOUR_FILES = ("weights", "normalization", "config", "evaluation")
 
 
+#: The preset of the study's RL, whose policies (one per training seed) every experiment runs:
+#: ``data/policies/ppo_<recipe>`` and ``ppo_<recipe>_s<seed>``.
+STUDY_RECIPE = "long"
+
+
 def default_policy_dir() -> Path:
-    """The shipped policy folder, ``data/policies/ppo_tuned``."""
+    """The shipped policy of the study's recipe with training seed 0, ``data/policies/ppo_long``."""
     from go1study.paths import POLICY_DIR
 
-    return POLICY_DIR / "ppo_tuned"
+    return POLICY_DIR / f"ppo_{STUDY_RECIPE}"
 
 
 def policy_fingerprint(policy_dir: str | Path | None = None) -> str:
@@ -391,13 +402,13 @@ class PPOController:
 
 
 def main(argv=None) -> None:
-    """``python -m go1study.rl train --preset tuned --out DIR [--timesteps N] [--seed S] [--checkpoint-every N]``."""
+    """``python -m go1study.rl train --preset long --out DIR [--timesteps N] [--seed S] [--checkpoint-every N]``."""
     import argparse
 
     p = argparse.ArgumentParser(prog="python -m go1study.rl", description=main.__doc__)
     sub = p.add_subparsers(dest="cmd", required=True)
     t = sub.add_parser("train", help="train a PPO policy")
-    t.add_argument("--preset", choices=sorted(PRESETS), default="tuned")
+    t.add_argument("--preset", choices=sorted(PRESETS), default=STUDY_RECIPE)
     t.add_argument("--out", required=True)
     t.add_argument("--timesteps", type=int, default=None)
     t.add_argument("--seed", type=int, default=None)

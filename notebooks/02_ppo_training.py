@@ -14,17 +14,19 @@
 # # 02 · Training the PPO walker
 #
 # **What you will learn.** How the RL side of the study is trained: PPO from stable-baselines3 on
-# the env of notebook 01, with two named presets — `rl.paper()`, the hyperparameters the paper
-# states, and `rl.tuned()`, what trains a walking, push-robust policy here in minutes — the reward
-# terms that decide the gait, the training loop and its learning curves. Notebook 03 evaluates the
-# policy through the same closed loop as the MPC.
+# the env of notebook 01, with named presets — `rl.paper()`, the hyperparameters the paper
+# states; `rl.tuned()`, what trains a walking, push-robust policy here; and `rl.long()`, the
+# study's recipe (`rl.STUDY_RECIPE`): `rl.tuned()` with a stronger heading penalty, trained twice
+# as long, with candidate checkpoints judged on tuning seeds by a rule fixed in advance — the
+# reward terms that decide the gait, the training loop and its learning curves. Notebook 03
+# evaluates the policies through the same closed loop as the MPC.
 #
-# **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_tuned`)
-# and takes seconds. With `RETRAIN = True` it retrains both presets from scratch on a 2-core
-# machine: `rl.tuned()` (3.75 million steps, its envs stepped and its policy run on both cores)
-# takes about 10 minutes alone (its `meta.json` below records the shipped policy's own time);
-# `rl.paper()` (1 million steps, one env, so many small updates) about 17 minutes: **about 27
-# minutes**. A folder that
+# **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_long`)
+# and takes seconds. With `RETRAIN = True` it retrains two presets from scratch on a 2-core
+# machine: `rl.long()` (7.5 million steps, its envs stepped and its policy run on both cores)
+# takes about 20 minutes alone (its `meta.json` below records the shipped policy's own time),
+# and the checkpoint rule's trials on tuning seeds about 8 minutes more; `rl.paper()` (1 million
+# steps, one env, so many small updates) about 17 minutes: **about 45 minutes**. A folder that
 # already holds a policy trained with the same config is reused. Fast mode (`GO1STUDY_FAST=1`)
 # trains `rl.fast()`, 2 048 steps on 2 envs: seconds.
 
@@ -36,7 +38,7 @@ from go1study import fastmode, rl
 RETRAIN = fastmode.pick(False, True)
 #: The presets trained when RETRAIN is set, by name (rl.PRESETS has the others: rl.heading(), a
 #: stronger heading penalty, and rl.randomized(), the domain-randomized recipe of notebook 11).
-TRAIN_PRESETS = fastmode.pick({"tuned": rl.tuned(), "paper": rl.paper()}, {"fast": rl.fast()})
+TRAIN_PRESETS = fastmode.pick({"long": rl.long(), "paper": rl.paper()}, {"fast": rl.fast()})
 
 # %%
 import dataclasses
@@ -46,7 +48,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 import seaborn as sns
 
-from go1study import configdoc, paths, tuning
+from go1study import checkpoints, configdoc, paths, tuning
 from go1study.io import config_hash
 
 pd.set_option("display.max_colwidth", 100)
@@ -60,9 +62,9 @@ TRAIN_ROOT = fastmode.pick(paths.output_dir() / "policies", paths.cache_dir() / 
 #
 # One frozen dataclass, `rl.PPOConfig`, holds everything that defines a training run. The paper
 # states four PPO settings (learning rate, rollout length, clip range, timesteps) and MlpPolicy;
-# `rl.paper()` keeps stable-baselines3's defaults for the rest. `rl.tuned()` is ours, and the last
-# column is what the shipped policy in `data/policies/ppo_tuned` was trained with (read from its
-# `config.json`).
+# `rl.paper()` keeps stable-baselines3's defaults for the rest. `rl.tuned()` and `rl.long()` are
+# ours, and the last column is what the shipped policy in `data/policies/ppo_long` was trained with
+# (read from its `config.json`).
 
 # %%
 PAPER_STATES = {"learning_rate", "n_steps", "clip_range", "total_timesteps"}
@@ -74,6 +76,7 @@ pd.DataFrame({
     "stated by the paper": ["yes" if f in PAPER_STATES else "no (SB3 default)" for f in fields],
     "rl.paper()": [getattr(rl.paper(), f) for f in fields],
     "rl.tuned()": [getattr(rl.tuned(), f) for f in fields],
+    "rl.long()": [getattr(rl.long(), f) for f in fields],
     "shipped policy": [getattr(shipped_cfg, f) for f in fields],
     "doc": [docs[f] for f in fields],
 }, dtype=object)
@@ -107,7 +110,8 @@ pd.DataFrame(env_rows).set_index("preset").T
 # half, unloaded in the swing half). The feet follow the same 2 Hz clock the planner's gait cost
 # uses, and the policy sees the clock in its observation. Negative terms penalize vertical
 # bouncing, tilting, crouching, heading drift, torque, jerky actions and straying from the home
-# pose. The values of the shipped policy, of `rl.tuned()` and what each term measures:
+# pose. The values of the shipped policy, of `rl.tuned()` (`rl.long()` raises only the heading
+# penalty, from -1 to -20) and what each term measures:
 
 # %%
 reward = configdoc.config_table(shipped_cfg.env.reward).rename(columns={"value": "shipped policy"})
@@ -121,9 +125,14 @@ reward
 # self-describing folder: `model.zip` (the SB3 model), `vecnormalize.pkl` (observation
 # statistics, needed to run the policy), `config.json`, `meta.json` (seed, timesteps, wall time,
 # versions, git commit) and `learning_curve.csv` (one row per rollout); `rl.POLICY_FILES` lists
-# them. The same from a shell: `python -m go1study.rl train --preset tuned --out DIR`.
+# them. The same from a shell: `python -m go1study.rl train --preset long --out DIR`.
 #
-# `rl.tuned()` steps its 16 envs in two shares at once, one in this process and one in a worker
+# A config with `checkpoint_timesteps` (as `rl.long()`) also saves a full policy folder at each of
+# those steps under `DIR/checkpoints/`; `checkpoints.choose(DIR)` then runs every candidate on walks
+# and pushes of tuning seeds and keeps the best by the rule of notebook 03 (the shell command runs
+# it after training).
+#
+# `rl.tuned()` and its variants step their 16 envs in two shares at once, one in this process and one in a worker
 # process, each share's physics in one `mujoco.rollout` call per control step (`vec_env="batched"`,
 # `go1study.batchenv`): the same env as `Go1Walk-v0` to the constraint solver's tolerance. Each
 # share's process also runs the policy on its own envs (a numpy copy of the network) for 16 control
@@ -140,9 +149,11 @@ trained = {}
 if RETRAIN:
     for name, cfg in TRAIN_PRESETS.items():
         out, now = tuning.ensure_trained(cfg, TRAIN_ROOT / f"ppo_{name}_{config_hash(cfg)}")
+        if cfg.checkpoint_timesteps:
+            checkpoints.choose(out)  # the rule on tuning seeds (a no-op when it already chose)
         meta = json.loads((out / "meta.json").read_text())
         trained[name] = out
-        print(f"rl.{name}(): {'trained' if now else 'loaded from'} {out}: {meta['total_timesteps']:,} steps in "
+        print(f"rl.{name}(): {'trained' if now else 'loaded from'} {out}: {meta.get('trained_timesteps', meta['total_timesteps']):,} steps in "
               f"{meta['wall_time_s']:.0f} s ({meta['steps_per_s']:,.0f} steps/s)")
 else:
     print(f"RETRAIN is False: reading the shipped policy in {SHIPPED}")
@@ -162,7 +173,7 @@ pd.Series(shipped_meta).to_frame("shipped policy")
 # longer episodes (fewer falls) and better tracking.
 
 # %%
-curves = [pd.read_csv(SHIPPED / rl.POLICY_FILES["curve"]).assign(run="shipped (rl.tuned())")]
+curves = [pd.read_csv(SHIPPED / rl.POLICY_FILES["curve"]).assign(run=f"shipped (rl.{rl.STUDY_RECIPE}())")]
 curves += [pd.read_csv(path / rl.POLICY_FILES["curve"]).assign(run=f"trained here: rl.{name}()")
            for name, path in trained.items()]
 curves = pd.concat(curves, ignore_index=True)
@@ -193,7 +204,7 @@ plt.show()
 # ### Solutions
 #
 # Each exercise changes one field of the training config; the cell below builds the three
-# variants of the first preset in `TRAIN_PRESETS` and, with `RETRAIN` set, trains them (fast mode:
+# variants of `rl.tuned()` and, with `RETRAIN` set, trains them (fast mode:
 # `rl.fast()`, seconds each; a full-size run takes about 10 minutes each on 2 cores). The measured
 # rows of `data/ablations/ppo_recipe.csv` answer what a full run shows:
 #
@@ -211,7 +222,7 @@ plt.show()
 from go1study import ablations
 from go1study import env as go1env
 
-base = next(iter(TRAIN_PRESETS.values()))
+base = fastmode.pick(rl.tuned(), rl.fast())
 variants = {
     "no training pushes": dataclasses.replace(base, env=dataclasses.replace(base.env, push=go1env.PushConfig())),
     "gait weight 0": dataclasses.replace(

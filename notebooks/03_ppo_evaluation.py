@@ -29,7 +29,7 @@
 from go1study import experiments, fastmode, reliability, rl, seeds, tuning
 from go1study.experiments import policies
 
-#: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_tuned).
+#: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_long).
 POLICY_DIR = rl.default_policy_dir()
 #: The standardized walks: evaluation seeds, length and start-up left out of the statistics.
 WALKS = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudyConfig.fast())
@@ -143,15 +143,16 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # within 0.5 ± 0.05 m/s; at most 1 of the 40 pushes falls and vx is back within 0.1 m/s of the
 # command within 2 s in at least 38; the heading drifts less than 3° over a walk on average. In
 # full mode the table is `data/results/rl_policies.csv` (also written by
-# `python -m go1study.experiments.policies`). Beside the study's recipe `tuned` stand two others,
-# each with its own training seeds: `heading` (`rl.heading()`: the same recipe with a heading
-# penalty 20 times stronger, against the drift every `tuned` policy shows) and `randomized`
-# (`rl.randomized()`: trained on drawn physics and ground, the subject of notebook 11), and `wide`
-# (`rl.wide()`: the study's recipe with each rollout collected from 32 envs × 128 steps and the
-# policy update on both cores, which trained faster than the study's recipe did before the env
-# workers collected its rollouts; `benchmarks/bench_train.py`). Every
-# policy also walks 20 s on the slippery floor and on uneven ground; the bars read the flat walks
-# and the pushes only.
+# `python -m go1study.experiments.policies`; `--merge --policies DIR,...` adds new folders without
+# rerunning the others). The study's recipe is `long` (`rl.long()`, `rl.STUDY_RECIPE`); beside it
+# stand the recipes it grew from, each with its own training seeds: `tuned` (`rl.tuned()`, the base
+# and the study's recipe before `long`), `heading` (`rl.heading()`: `tuned` with a heading penalty
+# 20 times stronger, against the drift every `tuned` policy shows), `wide` (`rl.wide()`: `tuned`
+# with each rollout collected from 32 envs × 128 steps and the policy update on both cores;
+# `benchmarks/bench_train.py`) and `randomized` (`rl.randomized()`: trained on drawn physics and
+# ground, the subject of notebook 11). `long` is `heading` trained for 7.5 million instead of 3.75
+# million steps, with its checkpoint chosen on tuning seeds (below). Every policy also walks 20 s on
+# the slippery floor and on uneven ground; the bars read the flat walks and the pushes only.
 
 # %%
 policy_table = policies.evaluate(POLICY_DIRS, seeds=POLICY_SEEDS, cfg=POLICY_TRIALS)

@@ -485,7 +485,7 @@ steady_scenario = dataclasses.replace(reliability.scenario("flat_60s", STEADY_SE
 study_cfg = planner.study()
 study_v5 = dataclasses.replace(study_cfg, cost=study_cfg.cost.with_weight("velocity", 5.0))
 steady_specs = [experiments.mpc(study_cfg, "MPC"), experiments.mpc(study_v5, "MPC, velocity x5"),
-                experiments.ppo(experiments.policy_folder("tuned", 0), "RL")]
+                experiments.ppo(experiments.policy_folder("tuned", 0), "RL (tuned)")]
 steady_runs = experiments.run_many([(spec, steady_scenario) for spec in steady_specs], progress=True,
                                    desc="steady walks")
 print(pd.DataFrame([{"controller": spec.label, "failed": traj.failed,
@@ -509,8 +509,9 @@ plt.show()
 # smoothed vx within the band only about 70 % of the time (standard deviation about 0.10 m/s),
 # and most of its raw vx's variance lies below the trot's 2 Hz cadence (`slow_share`): a wander
 # over strides, not the oscillation within one, with now and then a stumble that nearly stops it
-# for a few tenths of a second (the dips to 0.1–0.2 m/s in the plot). The RL policy stays inside
-# the band the whole walk (about 0.01 m/s), its variance at the cadence and above. A push comes on
+# for a few tenths of a second (the dips to 0.1–0.2 m/s in the plot). The RL policy (`rl.tuned()`,
+# training seed 0) stays inside the band the whole walk (about 0.01 m/s), its variance at the
+# cadence and above. A push comes on
 # top of that wander, so the 2 s recovery bar measures the MPC's speed regulation as much as its
 # recovery. Weighing the velocity term 5 times steadies the speed (about 0.04 m/s, inside the band
 # about 99 % of the time), but the compute curve above shows its price: more falls in the long

@@ -31,7 +31,7 @@
 # time on uneven ground). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
-from go1study import experiments, fastmode, reliability, seeds
+from go1study import experiments, fastmode, reliability, rl, seeds
 from go1study import model as go1
 
 #: The walks (seeds, length, start-up), the foot friction of the slippery floor (the authors used
@@ -47,7 +47,7 @@ VIDEO = fastmode.pick(experiments.VideoConfig(duration_s=5.0), experiments.Video
 #: seed on a heightfield of its own), their seeds, and the shipped policies of the two recipes.
 GROUND_TRIALS = fastmode.pick(reliability.ReliabilityConfig.paper(), reliability.ReliabilityConfig.fast())
 GROUND_SEEDS = seeds.evaluation_seeds()
-RECIPES = ("tuned", "randomized")
+RECIPES = (rl.STUDY_RECIPE, "randomized")
 
 # %%
 import dataclasses  # noqa: F401  (the "Try it" exercises use it)
@@ -176,7 +176,7 @@ media.show_videos(videos, fps=VIDEO.fps)
 # ## Does domain randomization close the gap?
 #
 # The paper's conclusion proposes domain randomization for RL's weak generalization; nobody had
-# measured it on this comparison. `rl.randomized()` is the study's recipe trained on drawn physics:
+# measured it on this comparison. `rl.randomized()` is `rl.tuned()` trained on drawn physics:
 # every episode draws foot friction (0.15–1.0), trunk mass (−1 to +2 kg) and centre of mass
 # (±3 cm), motor strength (±15 %), servo gains, and in half of the episodes a heightfield from
 # seeds no trial walks on (`go1study.randomization`, each range with its reason). Here it walks
@@ -208,7 +208,8 @@ ground.assign(policy_seed=ground["policy_seed"].fillna(-1).astype(int)).pivot_ta
     index=["controller", "policy_seed"], columns="condition", values="failed", aggfunc="sum")
 
 # %%
-pairs = [("RL (randomized)", "RL (tuned)"), ("RL (randomized)", "MPC"), ("RL (tuned)", "MPC")]
+baseline = f"RL ({rl.STUDY_RECIPE})"
+pairs = [("RL (randomized)", baseline), ("RL (randomized)", "MPC"), (baseline, "MPC")]
 ground_tests = grounds.comparison(ground, pairs)
 ground_tests.round(4)
 
@@ -228,11 +229,13 @@ plt.show()
 # side has no trials):
 
 # %%
-grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline="RL (tuned)", mpc="MPC")
+grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline=baseline, mpc="MPC")
 
 # %% [markdown]
 # **What the full run showed** (evaluation seeds 100–109; `ppo_randomized`, `_s1` and `_s2` are
-# training seeds 0, 1 and 2 of `rl.randomized()`, their final weights): the randomized policies
+# training seeds 0, 1 and 2 of `rl.randomized()`, their final weights; this run's baseline was the
+# study's earlier recipe, `tuned`, whose policies the table above no longer holds — its numbers are
+# `data/results/rl_policies.csv`'s `tuned` rows until the study's next full run): the randomized policies
 # fell in **none** of their 30 slippery and 30 uneven walks. The study's three `tuned` policies
 # fell in 9 of 30 slippery walks (all 9 by training seed 1) and 11 of 30 uneven ones (4, 5 and 2
 # by seeds 0, 1, 2); the MPC, which plans with the ground's own friction and heightfield, fell in

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from go1study import experiments as ex
-from go1study import metrics, planner, runner
+from go1study import metrics, planner, rl, runner
 from go1study.paths import RESULTS_DIR
 
 #: A planner small enough for a test: 4 candidates over a 0.05 s horizon.
@@ -232,9 +232,10 @@ def test_study_planner_is_the_study_preset_in_full_mode_and_small_in_fast_mode(m
     assert specs[-1].planner == planner.fast()
 
 
-def test_study_policies_are_the_three_shipped_draws_of_the_tuned_recipe():
+def test_study_policies_are_the_three_shipped_draws_of_the_study_recipe():
     specs = ex.study_policies()
-    assert [Path(s.policy_dir).name for s in specs] == ["ppo_tuned", "ppo_tuned_s1", "ppo_tuned_s2"]
+    assert rl.STUDY_RECIPE == "long"
+    assert [Path(s.policy_dir).name for s in specs] == ["ppo_long", "ppo_long_s1", "ppo_long_s2"]
     assert len({s.cache_key()["policy"] for s in specs}) == 3  # three different weight files
     # The default policy and the study's seed 0 are the same trials (same cache key).
     assert specs[0].cache_key() == ex.ppo().cache_key()

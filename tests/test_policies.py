@@ -112,3 +112,39 @@ def test_bars_count_falls_and_pushes_back_in_band():
 def test_bad_evaluation_input_says_what_is_allowed(kwargs, match):
     with pytest.raises(ValueError, match=match):
         policies.evaluate(**{"seeds": (100,), "cfg": CFG, "progress": False, **kwargs})
+
+
+def _rows(policy, condition, seeds, failed=False):
+    return [{**dict.fromkeys(policies.COLUMNS, np.nan), "recipe": policy.split("_")[1], "policy_seed": 0,
+             "policy": policy, "condition": condition, "seed": s, "failed": failed} for s in seeds]
+
+
+def test_merge_replaces_the_new_policies_rows_and_keeps_the_others():
+    old = pd.DataFrame(_rows("ppo_tuned", "flat_60s", (100, 101)) + _rows("ppo_long", "flat_60s", (100,), True))
+    new = pd.DataFrame(_rows("ppo_long", "flat_60s", (100, 101)))
+    out = policies.merged(old, new)
+    assert list(out.columns) == policies.COLUMNS
+    assert out[["policy", "seed"]].values.tolist() == [["ppo_long", 100], ["ppo_long", 101],
+                                                       ["ppo_tuned", 100], ["ppo_tuned", 101]]
+    assert not out.loc[out["policy"] == "ppo_long", "failed"].any()  # the old ppo_long row is gone
+    with pytest.raises(ValueError, match="lacks columns.*without --merge"):
+        policies.merged(old.drop(columns=["trial_key"]), new)
+
+
+def test_the_cli_merges_into_the_table_and_records_each_policys_commit(monkeypatch, tmp_path):
+    from go1study.experiments import results
+
+    monkeypatch.setattr(results, "results_dir", lambda: tmp_path)
+    old = pd.DataFrame(_rows("ppo_tuned", "flat_60s", (100,)))
+    results.write_results("rl_policies", old, extra={"policies": ["ppo_tuned"]})
+    record = json.loads((tmp_path / "rl_policies.meta.json").read_text())
+    record["git_commit"] = "0ld0ld0"
+    (tmp_path / "rl_policies.meta.json").write_text(json.dumps(record))
+    monkeypatch.setattr(policies, "evaluate", lambda dirs, **kw: pd.DataFrame(_rows("ppo_long", "flat_60s", (100,))))
+    policies.main(["--policies", "data/policies/ppo_long", "--merge"])
+    table = pd.read_csv(tmp_path / "rl_policies.csv")
+    assert sorted(table["policy"]) == ["ppo_long", "ppo_tuned"]
+    extra = json.loads((tmp_path / "rl_policies.meta.json").read_text())["extra"]
+    assert extra["policies"] == ["ppo_long", "ppo_tuned"]
+    assert extra["policy_commits"]["ppo_tuned"] == "0ld0ld0"
+    assert extra["policy_commits"]["ppo_long"] not in ("0ld0ld0", None)

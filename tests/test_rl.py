@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from go1study import paths, rl, runner, training
+from go1study import paths, rl, runner, seeds, training
 from go1study import env as go1env
 from go1study import model as go1
 
@@ -134,7 +134,7 @@ def test_a_folder_trained_with_normalization_needs_its_statistics(tiny_policy, t
 
 
 def test_the_shipped_policy_loads_and_acts():
-    shipped = paths.POLICY_DIR / "ppo_tuned"
+    shipped = paths.POLICY_DIR / "ppo_long"
     for name in POLICY_FILES:
         assert (shipped / name).is_file(), f"{shipped / name} missing"
     ctl = rl.PPOController()
@@ -142,13 +142,20 @@ def test_the_shipped_policy_loads_and_acts():
     assert ctl.obs_mean is not None and ctl.obs_mean.shape == (go1env.OBS_DIM,)
     traj = runner.run(ctl, runner.Scenario(duration_s=0.5))
     assert not traj.failed
+    # Trained for the whole run; the weights are the checkpoint the rule chose on tuning seeds.
     meta = json.loads((shipped / "meta.json").read_text())
-    assert meta["total_timesteps"] >= rl.load_config(shipped).total_timesteps
+    cfg = rl.load_config(shipped)
+    assert meta["trained_timesteps"] >= cfg.total_timesteps
+    assert meta["total_timesteps"] >= min(cfg.checkpoint_timesteps)
+    chosen_on = meta["choice_seeds"]["push"] + meta["choice_seeds"]["walk"]
+    assert meta["chosen_checkpoint"] and all(s in seeds.TUNING_SEEDS for s in chosen_on)
 
 
-def test_the_shipped_policies_were_trained_with_the_tuned_preset():
-    for name, seed in (("ppo_tuned", 0), ("ppo_tuned_s1", 1), ("ppo_tuned_s2", 2)):
-        assert rl.load_config(paths.POLICY_DIR / name) == dataclasses.replace(rl.tuned(), seed=seed), name
+@pytest.mark.parametrize("recipe, preset", [("tuned", rl.tuned), ("long", rl.long)])
+def test_the_shipped_policies_were_trained_with_their_preset(recipe, preset):
+    for seed in (0, 1, 2):
+        name = f"ppo_{recipe}" if seed == 0 else f"ppo_{recipe}_s{seed}"
+        assert rl.load_config(paths.POLICY_DIR / name) == dataclasses.replace(preset(), seed=seed), name
 
 
 def test_cli_trains_a_preset(tmp_path):

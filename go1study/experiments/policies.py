@@ -20,11 +20,11 @@ import pandas as pd
 from go1study import metrics, reliability, rl
 from go1study import seeds as seedlib
 from go1study._validate import check_choice
-from go1study.experiments.results import write_results
+from go1study.experiments.results import read_results, read_results_record, results_path, write_results
 from go1study.experiments.specs import ControllerSpec, ppo
 from go1study.experiments.trials import run_many, trial_row
 from go1study.paths import POLICY_DIR
-from go1study.runner import Trajectory
+from go1study.runner import Trajectory, git_commit
 
 #: The trials every policy runs: the MPC reliability study's, walks, pushes and the two grounds
 #: (20 s on the slippery floor and on a heightfield of the trial's own seed).
@@ -127,17 +127,39 @@ def bars(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def merged(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
+    """``new``'s rows with those of ``old`` for every other policy, sorted by recipe, training seed,
+    condition and seed: a newly trained policy joins the table without rerunning the others."""
+    missing = [c for c in COLUMNS if c not in old.columns]
+    if missing:
+        raise ValueError(f"the table to merge into lacks columns {missing}; rerun it without --merge")
+    keep = old[~old["policy"].isin(set(new["policy"]))]
+    out = pd.concat([keep[COLUMNS], new[COLUMNS]], ignore_index=True)
+    return out.sort_values(["recipe", "policy_seed", "policy", "condition", "seed"], kind="mergesort",
+                           ignore_index=True)
+
+
 def main(argv=None) -> None:
     """``python -m go1study.experiments.policies``: every shipped policy on the bars' trials."""
     p = argparse.ArgumentParser(prog="python -m go1study.experiments.policies", description=main.__doc__)
     p.add_argument("--policies", default=None, help="comma-separated policy folders (default: every shipped one)")
     p.add_argument("--seeds", type=int, default=None, help="how many evaluation seeds (default: the study's)")
+    p.add_argument("--merge", action="store_true",
+                   help="keep the table's rows of every policy not in --policies (their trials are not rerun)")
     args = p.parse_args(argv)
     dirs = [Path(d) for d in args.policies.split(",")] if args.policies else None
     cfg = reliability.default_config()
     table = evaluate(dirs, seeds=seedlib.evaluation_seeds(args.seeds), cfg=cfg)
-    path = write_results("rl_policies", seedlib.check_evaluation_seeds(table), config=cfg,
-                         extra={"policies": sorted(set(table["policy"]))})
+    extra = {"policies": sorted(set(table["policy"]))}
+    if args.merge and results_path("rl_policies").is_file():
+        old_record = read_results_record("rl_policies") or {}
+        table = merged(read_results("rl_policies"), table)
+        # Each policy's rows keep the commit that ran them.
+        commits = dict(old_record.get("extra", {}).get("policy_commits", {})
+                       or dict.fromkeys(old_record.get("extra", {}).get("policies", []), old_record.get("git_commit")))
+        commits.update(dict.fromkeys(extra["policies"], git_commit()))
+        extra = {"policies": sorted(set(table["policy"])), "policy_commits": commits}
+    path = write_results("rl_policies", seedlib.check_evaluation_seeds(table), config=cfg, extra=extra)
     print(bars(table).to_string(index=False))
     print(f"wrote {path}")
 

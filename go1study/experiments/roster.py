@@ -10,15 +10,15 @@ from go1study import rl
 from go1study._validate import check_int
 from go1study.experiments.specs import ControllerSpec, mpc, ppo, study_planner
 
-#: The training seeds of the study's PPO recipe (:func:`go1study.rl.tuned`) whose policies are
-#: shipped (``data/policies/ppo_tuned``, ``ppo_tuned_s1``, ``ppo_tuned_s2``) and evaluated in every
-#: experiment: the RL result is a property of the recipe, so it is measured over several draws of it.
+#: The training seeds of the study's PPO recipe (:data:`go1study.rl.STUDY_RECIPE`, :func:`go1study.rl.long`)
+#: whose policies are shipped (``data/policies/ppo_long``, ``ppo_long_s1``, ``ppo_long_s2``) and evaluated in
+#: every experiment: the RL result is a property of the recipe, so it is measured over several draws of it.
 STUDY_POLICY_SEEDS = (0, 1, 2)
 
 
-def policy_folder(recipe: str = "tuned", seed: int = 0) -> Path:
-    """The shipped folder of a recipe's policy trained with ``seed``: ``ppo_<recipe>`` for seed 0,
-    ``ppo_<recipe>_s<seed>`` otherwise."""
+def policy_folder(recipe: str = rl.STUDY_RECIPE, seed: int = 0) -> Path:
+    """The shipped folder of a recipe's policy (default the study's) trained with ``seed``:
+    ``ppo_<recipe>`` for seed 0, ``ppo_<recipe>_s<seed>`` otherwise."""
     from go1study.paths import POLICY_DIR
 
     check_int("seed", seed, min_value=0)
@@ -31,7 +31,7 @@ def policy_folder(recipe: str = "tuned", seed: int = 0) -> Path:
 
 
 def study_policies(seeds=STUDY_POLICY_SEEDS, label: str = "RL") -> list[ControllerSpec]:
-    """The study's RL: one :func:`ppo` spec per shipped training seed of ``rl.tuned()``, all labelled
+    """The study's RL: one :func:`ppo` spec per shipped training seed of its recipe, all labelled
     ``label``; tables tell them apart by ``policy_seed``."""
     return [ppo(policy_folder(seed=int(s)), label=label) for s in seeds]
 

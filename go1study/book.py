@@ -157,6 +157,39 @@ def _provenance(results_dir: Path) -> str:
     return "; ".join(p for p in (mode, written) if p)
 
 
+def policies_of(results_dir: Path) -> list[str]:
+    """The policy folders (names) whose trials the experiments' tables in ``results_dir`` hold, read
+    from their ``.meta.json`` records (``rl_policies``, which holds every shipped recipe, aside)."""
+    import json
+
+    names: set[str] = set()
+    for meta in sorted(Path(results_dir).glob("*.meta.json")):
+        if meta.name.startswith(("rl_policies.", "claims.")):
+            continue
+        try:
+            controllers = json.loads(meta.read_text()).get("controllers") or []
+        except (OSError, ValueError):
+            continue
+        names |= {Path(c["policy_dir"]).name for c in controllers if isinstance(c, dict) and c.get("policy_dir")}
+    return sorted(names)
+
+
+def _policy_note(results_dir: Path) -> str:
+    """Which trained policies the RL rows are, and whether they are the study's recipe's."""
+    from go1study import rl
+    from go1study.experiments.roster import STUDY_POLICY_SEEDS
+
+    ran = policies_of(results_dir)
+    if not ran:
+        return ""
+    study = [f"ppo_{rl.STUDY_RECIPE}" + (f"_s{s}" if s else "") for s in STUDY_POLICY_SEEDS]
+    note = "Its RL rows are the policies " + ", ".join(f"`{n}`" for n in ran) + "."
+    if set(ran) != set(study):
+        note += (f" The study's recipe is now `rl.{rl.STUDY_RECIPE}()` (" + ", ".join(f"`{n}`" for n in study)
+                 + "): the next full run (`make study`) measures its policies instead.")
+    return note
+
+
 def results_section(claims: pd.DataFrame, *, results_dir: Path = paths.RESULTS_DIR,
                     figure: str = "data/figures/headline.png") -> str:
     """The README's "Results at a glance" section, markers included, rendered from ``claims``."""
@@ -173,7 +206,8 @@ def results_section(claims: pd.DataFrame, *, results_dir: Path = paths.RESULTS_D
         "",
         textwrap.fill(f"The paper's claims beside ours, from {source}"
                       + (f" ({provenance})" if (provenance := _provenance(results_dir)) else "")
-                      + "; `make book` shows them with every notebook. " + verdict_summary(claims), width=100),
+                      + "; `make book` shows them with every notebook. " + verdict_summary(claims)
+                      + (f" {note}" if (note := _policy_note(results_dir)) else ""), width=100),
         "",
         markdown_table(claims[glance_columns(claims)]) if len(claims.columns) else "(the claims table is empty)",
         README_END,

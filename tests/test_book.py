@@ -43,6 +43,28 @@ def test_results_section_shows_every_claim_and_the_readers_columns():
     assert "ours RL mean" not in table[0] and "verdict" in table[0]
 
 
+def test_results_section_names_the_policies_its_tables_ran_and_says_when_they_are_not_the_studys(tmp_path):
+    import json
+
+    from go1study import rl
+
+    def record(name, dirs):
+        (tmp_path / f"{name}.meta.json").write_text(json.dumps(
+            {"controllers": [{"policy_dir": d} for d in dirs] + [{"planner": {}}]}))
+
+    record("push_x", ["/x/data/policies/ppo_tuned", "/x/data/policies/ppo_tuned_s1"])
+    record("rl_policies", ["/x/data/policies/ppo_wide"])  # every recipe: not the experiments' RL
+    (tmp_path / "broken.meta.json").write_text("{")
+    assert book.policies_of(tmp_path) == ["ppo_tuned", "ppo_tuned_s1"]
+    section = book.results_section(pd.DataFrame({"claim": ["1"], "verdict": ["agrees"]}), results_dir=tmp_path)
+    flat = " ".join(section.split())
+    assert "RL rows are the policies `ppo_tuned`, `ppo_tuned_s1`." in flat
+    assert f"recipe is now `rl.{rl.STUDY_RECIPE}()`" in flat
+    record("push_x", [f"/x/ppo_{rl.STUDY_RECIPE}", f"/x/ppo_{rl.STUDY_RECIPE}_s1", f"/x/ppo_{rl.STUDY_RECIPE}_s2"])
+    flat = " ".join(book.results_section(pd.DataFrame({"claim": ["1"]}), results_dir=tmp_path).split())
+    assert "RL rows are the policies" in flat and "recipe is now" not in flat
+
+
 def test_results_section_renders_whatever_columns_a_new_table_has():
     claims = pd.DataFrame({"claim": ["1", "2"], "finding": ["a | b", None], "n seeds": [10, 10]})
     table = [line for line in book.results_section(claims).splitlines() if line.startswith("|")]

@@ -50,3 +50,18 @@ def test_shipped_push_curve_has_five_forces_and_ten_seeds_per_side():
 def test_shipped_claims_meet_the_bars():
     problems = cl.bar_problems(_table("claims"))
     assert problems.empty, "claims.csv falls short of the bars:\n" + problems.to_string(index=False)
+
+
+def test_every_shipped_training_seed_of_the_study_recipe_meets_the_rl_bars():
+    from go1study import rl as rllib
+    from go1study.experiments import policies, roster
+
+    table = _table("rl_policies")
+    study = table[table["recipe"] == rllib.STUDY_RECIPE]
+    assert sorted(study["policy_seed"].unique()) == sorted(roster.STUDY_POLICY_SEEDS)
+    counts = study.groupby(["policy_seed", "condition"]).size()
+    assert (counts.xs("flat_60s", level="condition") == 10).all(), counts
+    assert study[study["condition"].str.startswith("push_")].groupby("policy_seed").size().eq(40).all(), counts
+    bars = policies.bars(study)
+    short = bars[~(bars["walk_bar"] & bars["push_bar"] & (bars["heading_drift_deg"] < 3.0))]
+    assert short.empty, "the study's recipe misses the RL bars:\n" + short.to_string(index=False)

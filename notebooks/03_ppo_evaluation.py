@@ -283,12 +283,12 @@ recipe[["variant", "changed_fields", "total_timesteps", "seed", "action", "walks
 # (falls counted twice). `python -m go1study.checkpoints transfer` then runs every candidate on
 # the evaluation seeds too (`data/ablations/ppo_checkpoints.csv`): the table shows whether the
 # pick on tuning seeds carries over, the plot each candidate's penalty per push on both sets, and
-# the test how well the tuning seeds rank the candidates. The `long` run is `rl.heading()` with
-# training seed 0 trained for 7.5 million steps and a snapshot every 0.5 million (`python -m
-# go1study.rl train --preset heading --timesteps 7500000 --checkpoint-every 500000`): the same
-# measure against training length. `rl.long()` is that run's recipe with the rule: candidates
-# every 0.5 million steps from 4 million on. Its first 3.75 million steps are those of the
-# `chosen` run with seed 0, step for step, so their shared candidates are the same policies.
+# the test how well the tuning seeds rank the candidates. `rl.long()`, the study's recipe, is the
+# same rule on a run twice as long: 7.5 million steps, candidates every 0.5 million from 4 million
+# on (`long` s0–s2, the shipped `ppo_long`, `_s1`, `_s2`). `heading` s0 is a 7.5-million-step run of
+# `rl.heading()` with a snapshot every 0.5 million (`python -m go1study.rl train --preset heading
+# --timesteps 7500000 --checkpoint-every 500000`, not shipped, trained on an earlier machine of this
+# kind): the same measure against training length from the start.
 
 # %%
 from go1study import checkpoints  # noqa: E402
@@ -319,11 +319,17 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # What the table shows, read from it: the ranking on the tuning seeds carries over (the rank
 # correlation above is close to 1), but at 3.75 million steps no candidate is robust enough for
 # the rule to find one, so `rl.chosen()`'s picks fail the push bar on the evaluation seeds for all
-# three training seeds (and seed 2's pick fell in walks). Trained twice as long, seed 0's
-# candidates from 4 million steps on fall in at most 1 of the 40 evaluation pushes, and the rule's
-# pick (7 million steps) in none, with every push back in the band. With training seed 1 the rule
-# kept the final candidate, which lost 1 of the 40 with 39 back in the band, while its other
-# candidates lost up to 8: the rule matters as much as the length. Training seed 2 is still to come.
+# three training seeds (and seed 2's pick fell in walks). Trained twice as long, the picks of
+# `rl.long()` lost 1, 5 and 3 of the 40 evaluation pushes for training seeds 0, 1 and 2: only
+# seed 0 is within the push bar (at most 1), though every pick walks at 0.5 ± 0.05 m/s and drifts
+# under 2°. Pooled over the three seeds that is 9 of 120 pushes against the `tuned` recipe's 11 of
+# 120 (the table of every policy above): twice the training bought the heading, not the pushes.
+# Earlier 7.5-million-step runs with seeds 0 and 1 on another machine of this kind (not
+# bit-identical to these) had lost 0 and 1 of 40 (this table at commit 9a943b6): the spread
+# between draws of one recipe is as wide as the spread between recipes. Longer training also cost the policies their footing off flat
+# ground: on the 20 s slippery and uneven walks of the table above, `long` s1 and s2 fell in all 10
+# slippery walks and the three seeds in 10, 7 and 7 of 10 uneven ones, where `tuned` fell in none
+# on the slippery floor.
 
 # %% [markdown]
 # ## Try it

@@ -137,10 +137,13 @@ def test_the_cli_merges_into_the_table_and_records_each_policys_commit(monkeypat
     monkeypatch.setattr(results, "results_dir", lambda: tmp_path)
     old = pd.DataFrame(_rows("ppo_tuned", "flat_60s", (100,)))
     results.write_results("rl_policies", old, extra={"policies": ["ppo_tuned"]})
+    monkeypatch.setattr(policies, "evaluate", lambda dirs, **kw: pd.DataFrame(_rows("ppo_long", "flat_60s", (100,))))
+    with pytest.raises(SystemExit):  # measured on other trials (no config recorded): not mergeable
+        policies.main(["--policies", "data/policies/ppo_long", "--merge"])
+    results.write_results("rl_policies", old, config=reliability.default_config(), extra={"policies": ["ppo_tuned"]})
     record = json.loads((tmp_path / "rl_policies.meta.json").read_text())
     record["git_commit"] = "0ld0ld0"
     (tmp_path / "rl_policies.meta.json").write_text(json.dumps(record))
-    monkeypatch.setattr(policies, "evaluate", lambda dirs, **kw: pd.DataFrame(_rows("ppo_long", "flat_60s", (100,))))
     policies.main(["--policies", "data/policies/ppo_long", "--merge"])
     table = pd.read_csv(tmp_path / "rl_policies.csv")
     assert sorted(table["policy"]) == ["ppo_long", "ppo_tuned"]

@@ -22,6 +22,7 @@ from go1study import seeds as seedlib
 from go1study._validate import check_choice
 from go1study.experiments.results import read_results, read_results_record, results_path, write_results
 from go1study.experiments.specs import ControllerSpec, ppo
+from go1study.io import config_to_dict
 from go1study.experiments.trials import run_many, trial_row
 from go1study.paths import POLICY_DIR
 from go1study.runner import Trajectory, git_commit
@@ -153,6 +154,9 @@ def main(argv=None) -> None:
     extra = {"policies": sorted(set(table["policy"]))}
     if args.merge and results_path("rl_policies").is_file():
         old_record = read_results_record("rl_policies") or {}
+        if old_record.get("config") != config_to_dict(cfg):
+            p.error(f"--merge: {results_path('rl_policies')} was measured on other trials than "
+                    "reliability.default_config()'s; rerun every policy without --merge")
         table = merged(read_results("rl_policies"), table)
         # Each policy's rows keep the commit that ran them.
         commits = dict(old_record.get("extra", {}).get("policy_commits", {})

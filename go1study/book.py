@@ -182,7 +182,7 @@ def _policy_note(results_dir: Path) -> str:
     ran = policies_of(results_dir)
     if not ran:
         return ""
-    study = [f"ppo_{rl.STUDY_RECIPE}" + (f"_s{s}" if s else "") for s in STUDY_POLICY_SEEDS]
+    study = [rl.policy_folder_name(seed=s) for s in STUDY_POLICY_SEEDS]
     note = "Its RL rows are the policies " + ", ".join(f"`{n}`" for n in ran) + "."
     if set(ran) != set(study):
         note += (f" The study's recipe is now `rl.{rl.STUDY_RECIPE}()` (" + ", ".join(f"`{n}`" for n in study)

@@ -278,11 +278,17 @@ POLICY_BEHAVIOUR_FILES = ("weights", "normalization", "config", "evaluation")
 STUDY_RECIPE = "long"
 
 
+def policy_folder_name(recipe: str = STUDY_RECIPE, seed: int = 0) -> str:
+    """The name of a recipe's shipped policy folder for a training seed: ``ppo_<recipe>`` for seed 0,
+    ``ppo_<recipe>_s<seed>`` otherwise."""
+    return f"ppo_{recipe}" if seed == 0 else f"ppo_{recipe}_s{seed}"
+
+
 def default_policy_dir() -> Path:
     """The shipped policy of the study's recipe with training seed 0, ``data/policies/ppo_long``."""
     from go1study.paths import POLICY_DIR
 
-    return POLICY_DIR / f"ppo_{STUDY_RECIPE}"
+    return POLICY_DIR / policy_folder_name()
 
 
 def policy_fingerprint(policy_dir: str | Path | None = None) -> str:

@@ -24,8 +24,8 @@
 # **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_long`)
 # and takes seconds. With `RETRAIN = True` it retrains two presets from scratch on a 2-core
 # machine: `rl.long()` (7.5 million steps, its envs stepped and its policy run on both cores)
-# takes about 20 minutes alone (its `meta.json` below records the shipped policy's own time),
-# and the checkpoint rule's trials on tuning seeds about 8 minutes more; `rl.paper()` (1 million
+# takes about 18 minutes alone (its `meta.json` below records the shipped policy's own time),
+# and the checkpoint rule's trials on tuning seeds about 9 minutes more; `rl.paper()` (1 million
 # steps, one env, so many small updates) about 17 minutes: **about 45 minutes**. A folder that
 # already holds a policy trained with the same config is reused. Fast mode (`GO1STUDY_FAST=1`)
 # trains `rl.fast()`, 2 048 steps on 2 envs: seconds.

@@ -22,8 +22,8 @@ from go1study import seeds as seedlib
 from go1study._validate import check_choice
 from go1study.experiments.results import read_results, read_results_record, results_path, write_results
 from go1study.experiments.specs import ControllerSpec, ppo
-from go1study.io import config_to_dict
 from go1study.experiments.trials import run_many, trial_row
+from go1study.io import config_to_dict
 from go1study.paths import POLICY_DIR
 from go1study.runner import Trajectory, git_commit
 

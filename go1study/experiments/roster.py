@@ -17,12 +17,12 @@ STUDY_POLICY_SEEDS = (0, 1, 2)
 
 
 def policy_folder(recipe: str = rl.STUDY_RECIPE, seed: int = 0) -> Path:
-    """The shipped folder of a recipe's policy (default the study's) trained with ``seed``:
-    ``ppo_<recipe>`` for seed 0, ``ppo_<recipe>_s<seed>`` otherwise."""
+    """The shipped folder of a recipe's policy (default the study's) trained with ``seed``
+    (:func:`go1study.rl.policy_folder_name`)."""
     from go1study.paths import POLICY_DIR
 
     check_int("seed", seed, min_value=0)
-    folder = POLICY_DIR / (f"ppo_{recipe}" if seed == 0 else f"ppo_{recipe}_s{seed}")
+    folder = POLICY_DIR / rl.policy_folder_name(recipe, seed)
     if not (folder / rl.POLICY_FILES["weights"]).is_file():
         raise FileNotFoundError(f"no shipped policy for recipe={recipe!r}, seed={seed}: {folder} has no "
                                 f"{rl.POLICY_FILES['weights']}; train it with `python -m go1study.rl train "

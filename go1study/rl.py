@@ -51,7 +51,10 @@ class PPOConfig:
     control step in the training process) or ``workers`` (each env worker runs the policy on its
     batched share, :mod:`go1study.sampling`; needs ``vec_env="batched"``)."""
     learning_rate: float = 3e-4
-    """Adam step size, constant over training (so a longer run repeats a shorter one step for step)."""
+    """Adam step size at the start of training."""
+    learning_rate_final: float | None = None
+    """None: the step size stays ``learning_rate`` (so a longer run repeats a shorter one step for
+    step). A number: it falls linearly from ``learning_rate`` to this at ``total_timesteps``."""
     n_steps: int = 2048
     """Steps per env per rollout."""
     batch_size: int = 64
@@ -102,6 +105,9 @@ class PPOConfig:
                              f"needs vec_env='batched', got vec_env={self.vec_env!r}; use rollouts='sb3' for "
                              f"{self.vec_env!r}")
         check_positive("PPOConfig.learning_rate", self.learning_rate)
+        if self.learning_rate_final is not None:
+            check_real("PPOConfig.learning_rate_final", self.learning_rate_final, min_value=0.0,
+                       max_value=self.learning_rate)
         check_int("PPOConfig.n_steps", self.n_steps, min_value=2)
         check_int("PPOConfig.batch_size", self.batch_size, min_value=2)
         check_int("PPOConfig.n_epochs", self.n_epochs, min_value=1)
@@ -225,6 +231,19 @@ def long() -> PPOConfig:
                                checkpoint_timesteps=tuple(range(4_000_000, 7_500_000, 500_000)))
 
 
+def annealed() -> PPOConfig:
+    """:func:`heading` with the step size falling linearly to zero over its 3.75 million steps, and
+    candidates after 3, 3.25 and 3.5 million beside the final one for the checkpoint rule.
+
+    With a constant step size a run's robustness to pushes swings by several falls in 40 from one
+    candidate to the next (``data/ablations/ppo_checkpoints.csv``); a step size that shrinks to
+    nothing lets the last updates settle instead of moving on. The length of :func:`tuned`, so it
+    trains within the same time.
+    """
+    return dataclasses.replace(heading(), learning_rate_final=0.0,
+                               checkpoint_timesteps=(3_000_000, 3_250_000, 3_500_000))
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -247,7 +266,7 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
-           "randomized": randomized, "fast": fast}
+           "annealed": annealed, "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

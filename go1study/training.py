@@ -155,7 +155,7 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
         algorithm = WorkerPPO
     else:
         algorithm = PPO
-    model = algorithm("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+    model = algorithm("MlpPolicy", venv, learning_rate=learning_rate_schedule(cfg), n_steps=cfg.n_steps,
                 batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                 clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
                 max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu",
@@ -187,6 +187,16 @@ def train(cfg: rl.PPOConfig, out_dir: str | Path, *, progress: bool = True) -> P
     save_policy(out, model, venv, cfg, wall, pd.DataFrame(callback.rows), callback.wall, commit=commit)
     venv.close()
     return out
+
+
+def learning_rate_schedule(cfg: rl.PPOConfig):
+    """The step size stable-baselines3 gets: ``cfg.learning_rate``, or a linear schedule of the
+    training's remaining fraction down to ``cfg.learning_rate_final``."""
+    if cfg.learning_rate_final is None:
+        return cfg.learning_rate
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(cfg.learning_rate, cfg.learning_rate_final, 1.0)
 
 
 def checkpoint_dir(out: str | Path, timesteps: int) -> Path:

@@ -63,6 +63,28 @@ def test_update_threads_apply_to_the_updates_only(tmp_path, monkeypatch):
     torch.set_num_threads(before)
 
 
+def test_a_final_learning_rate_makes_the_updates_step_smaller_down_to_it(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    seen = []
+    original = PPO.train
+    monkeypatch.setattr(PPO, "train", lambda self: (original(self), seen.append(
+        self.policy.optimizer.param_groups[0]["lr"]))[0])
+    cfg = dataclasses.replace(TINY, vec_env="dummy", rollouts="sb3", learning_rate=1e-3, learning_rate_final=0.0,
+                              total_timesteps=4 * TINY.n_envs * TINY.n_steps)
+    rl.train(cfg, tmp_path, progress=False)
+    assert seen == pytest.approx([7.5e-4, 5e-4, 2.5e-4, 0.0])  # set from the fraction left before each update
+    assert rl.load_config(tmp_path).learning_rate_final == 0.0
+    assert training.learning_rate_schedule(TINY) == TINY.learning_rate  # None: constant, as before
+
+
+def test_annealed_is_heading_with_a_falling_step_size_and_late_candidates():
+    cfg = rl.annealed()
+    assert dataclasses.replace(cfg, learning_rate_final=None, checkpoint_timesteps=()) == rl.heading()
+    assert cfg.learning_rate_final == 0.0 and cfg.total_timesteps == rl.tuned().total_timesteps
+    assert cfg.checkpoint_timesteps[0] > cfg.total_timesteps // 2
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()
@@ -233,6 +255,9 @@ BAD = {
     "workers negative": ({"n_workers": -1}, ValueError, "n_workers"),
     "more workers than envs": ({"n_envs": 2, "n_workers": 3}, ValueError, "n_workers"),
     "learning rate zero": ({"learning_rate": 0.0}, ValueError, "learning_rate"),
+    "final learning rate above the first": ({"learning_rate": 1e-4, "learning_rate_final": 1e-3}, ValueError,
+                                            "learning_rate_final"),
+    "final learning rate negative": ({"learning_rate_final": -1e-5}, ValueError, "learning_rate_final"),
     "n_steps one": ({"n_steps": 1}, ValueError, "n_steps"),
     "batch one": ({"batch_size": 1}, ValueError, "batch_size"),
     "epochs zero": ({"n_epochs": 0}, ValueError, "n_epochs"),

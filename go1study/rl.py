@@ -240,8 +240,23 @@ def annealed() -> PPOConfig:
     nothing lets the last updates settle instead of moving on. The length of :func:`tuned`, so it
     trains within the same time.
     """
-    return dataclasses.replace(heading(), learning_rate_final=0.0,
-                               checkpoint_timesteps=(3_000_000, 3_250_000, 3_500_000))
+    return dataclasses.replace(heading(), learning_rate_final=0.0, checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
+#: The snapshots of :func:`annealed` and :func:`pushed` (timesteps), beside the final policy.
+LATE_CHECKPOINTS = (3_000_000, 3_250_000, 3_500_000)
+
+
+def pushed() -> PPOConfig:
+    """:func:`heading` trained under harder pushes, 150-250 N instead of 100-200 N, with candidates
+    after 3, 3.25 and 3.5 million steps beside the final one for the checkpoint rule.
+
+    The bars push with 150 N, the middle of :func:`tuned`'s training range; here it is the gentlest
+    push the policy meets in training. The length of :func:`tuned`, so it trains within the same time.
+    """
+    cfg = heading()
+    env = dataclasses.replace(cfg.env, push=dataclasses.replace(cfg.env.push, min_force_n=150.0, max_force_n=250.0))
+    return dataclasses.replace(cfg, env=env, checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
 def randomized() -> PPOConfig:
@@ -266,7 +281,8 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
-           "annealed": annealed, "randomized": randomized, "fast": fast}
+           "annealed": annealed, "pushed": pushed,
+           "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

@@ -85,6 +85,14 @@ def test_annealed_is_heading_with_a_falling_step_size_and_late_candidates():
     assert cfg.checkpoint_timesteps[0] > cfg.total_timesteps // 2
 
 
+def test_pushed_is_heading_under_harder_pushes_with_late_candidates():
+    cfg, base = rl.pushed(), rl.heading()
+    assert cfg.env.push.min_force_n == 150.0 > base.env.push.min_force_n
+    assert cfg.env.push.max_force_n > base.env.push.max_force_n
+    assert dataclasses.replace(cfg, env=base.env, checkpoint_timesteps=()) == base
+    assert cfg.checkpoint_timesteps == rl.annealed().checkpoint_timesteps
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()

@@ -259,6 +259,14 @@ def pushed() -> PPOConfig:
     return dataclasses.replace(cfg, env=env, checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
+def wideheading() -> PPOConfig:
+    """:func:`wide` (32 envs × 128 steps per rollout) with :func:`heading`'s heading penalty and
+    candidates after 3, 3.25 and 3.5 million steps beside the final one for the checkpoint rule:
+    ``wide``'s policies lost the fewest pushes of the recipes with three seeds, and drifted and
+    missed the speed that the penalty and the rule's walks check."""
+    return dataclasses.replace(wide(), env=heading().env, checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -282,7 +290,7 @@ def fast() -> PPOConfig:
 
 PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
            "annealed": annealed, "pushed": pushed,
-           "randomized": randomized, "fast": fast}
+           "wideheading": wideheading, "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

@@ -93,6 +93,13 @@ def test_pushed_is_heading_under_harder_pushes_with_late_candidates():
     assert cfg.checkpoint_timesteps == rl.annealed().checkpoint_timesteps
 
 
+def test_wideheading_is_wide_with_the_heading_penalty_and_late_candidates():
+    cfg = rl.wideheading()
+    assert cfg.env == rl.heading().env
+    assert dataclasses.replace(cfg, env=rl.wide().env, checkpoint_timesteps=()) == rl.wide()
+    assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()

@@ -143,6 +143,37 @@ PPO_RECIPE += [
 ]
 
 
+# Presets judged by the checkpoint rule's own trials on tuning seeds (go1study.checkpoints.choose),
+# candidate by candidate; the row holds the candidate the rule picked.
+_RULE = ("trained with `python -m go1study.rl train --preset {preset} --seed {seed}` alone on 2 cores, "
+         "{steps} steps; the checkpoint rule's trials (go1study.checkpoints.choose) on every candidate: 5 walks "
+         "of 60 s (tuning seeds 0-4, 0.5 m/s, flat) and 80 pushes (150 N x 0.2 s, 4 directions x tuning seeds "
+         "0-19) with the mean action")
+
+
+def _rule(variant, changed, preset, *, seed=0, steps=3_751_936, **values):
+    return {"variant": variant, "changed_fields": changed, "total_timesteps": steps, "seed": seed,
+            "action": "mean", "walks_n": 5, "push_n": 80, "chosen": False,
+            "source": _RULE.format(preset=preset, seed=seed, steps=f"{steps:,}"), **values}
+
+
+PPO_RECIPE += [
+    _rule("heading penalty, step size falling linearly to zero (rl.annealed())",
+          "env.reward.heading=-20; learning_rate_final=0; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "annealed",
+          walk_falls=0, walk_vx_min_mps=0.435, walk_vx_max_mps=0.436, push_falls=21, push_met_bar=53,
+          notes="picked: 3.0 million steps; no candidate walked within 0.5 +/- 0.05 m/s (0.419-0.436) and "
+          "the others lost 10, 13 and 17 of the 80 pushes, every push off the band (heading() with a constant "
+          "step size and the same seed: 2-6 of 80 at the same candidates, recipe chosen in "
+          "data/ablations/ppo_checkpoints.csv); trained in 564 s; seeds 1 and 2 not trained", commit="c85ed4564a6e"),
+    _rule("heading penalty, training pushes of 150-250 N (rl.pushed())",
+          "env.reward.heading=-20; env.push.min_force_n=150; env.push.max_force_n=250; "
+          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "pushed",
+          walk_falls=0, walk_vx_min_mps=0.539, walk_vx_max_mps=0.545, push_falls=48, push_met_bar=1,
+          notes="picked: 3.25 million steps; the others lost 49, 52 and 53 of the 80 pushes (heading() with "
+          "pushes of 100-200 N and the same seed: 2-6 of 80 at the same candidates, recipe chosen in "
+          "data/ablations/ppo_checkpoints.csv); trained in 581 s; seeds 1 and 2 not trained", commit="4b2cc6010ece"),
+]
+
 # --------------------------------------------------------------------------------------
 # go1study.planner: variants of tuned() and refined()
 # --------------------------------------------------------------------------------------

@@ -172,6 +172,13 @@ PPO_RECIPE += [
           notes="picked: 3.25 million steps; the others lost 49, 52 and 53 of the 80 pushes (heading() with "
           "pushes of 100-200 N and the same seed: 2-6 of 80 at the same candidates, recipe chosen in "
           "data/ablations/ppo_checkpoints.csv); trained in 581 s; seeds 1 and 2 not trained", commit="4b2cc6010ece"),
+    _rule("32 envs x 128 steps with the heading penalty (rl.wideheading())",
+          "n_envs=32; n_steps=128; update_threads=0; env.reward.heading=-20; "
+          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "wideheading",
+          walk_falls=0, walk_vx_min_mps=0.498, walk_vx_max_mps=0.503, push_falls=21, push_met_bar=58,
+          notes="picked: 3.25 million steps; the others lost 21, 22 and 25 of the 80 pushes (rl.wide() with the "
+          "same seed lost 2 of the 40 evaluation pushes, data/results/rl_policies.csv); trained in 638 s; seeds 1 "
+          "and 2 not trained", commit="051fc0f67958"),
 ]
 
 # --------------------------------------------------------------------------------------

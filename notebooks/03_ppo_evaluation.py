@@ -332,6 +332,19 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # on the slippery floor.
 
 # %% [markdown]
+# Three variants of `heading()` at `tuned()`'s length were screened with training seed 0 on the
+# rule's own trials (5 walks and 80 pushes of tuning seeds per candidate) before any further seed
+# was trained: a step size that falls linearly to zero (`rl.annealed()`), training pushes of
+# 150–250 N (`rl.pushed()`) and `wide()`'s 32 × 128 rollouts with the heading penalty
+# (`rl.wideheading()`). The rows of the ablation table below are their picks; `chosen()` with the
+# same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`).
+
+# %%
+screened = ablations.read("ppo_recipe")
+screened = screened[screened["push_n"].eq(80)]
+screened[["variant", "walk_vx_min_mps", "walk_vx_max_mps", "push_falls", "push_n", "push_met_bar", "notes"]]
+
+# %% [markdown]
 # ## Try it
 #
 # 1. Evaluate a policy trained in notebook 02: set `POLICY_DIR` to its folder (printed there).

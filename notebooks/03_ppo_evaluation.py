@@ -337,7 +337,8 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # was trained: a step size that falls linearly to zero (`rl.annealed()`), training pushes of
 # 150–250 N (`rl.pushed()`) and `wide()`'s 32 × 128 rollouts with the heading penalty
 # (`rl.wideheading()`). The rows of the ablation table below are their picks; `chosen()` with the
-# same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`).
+# same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`,
+# which also holds the screened runs' candidates on the evaluation seeds).
 
 # %%
 screened = ablations.read("ppo_recipe")

@@ -267,6 +267,16 @@ def wideheading() -> PPOConfig:
     return dataclasses.replace(wide(), env=heading().env, checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
+def softheading() -> PPOConfig:
+    """:func:`tuned` with a heading penalty 5 times its default (-5 on yaw², where :func:`heading`
+    has -20) and candidates after 3, 3.25 and 3.5 million steps for the checkpoint rule: ``heading``'s
+    policies drift under 2° but lost more pushes than ``tuned``'s, which drift about 6°."""
+    cfg = tuned()
+    reward = dataclasses.replace(cfg.env.reward, heading=-5.0)
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, reward=reward),
+                               checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -290,7 +300,8 @@ def fast() -> PPOConfig:
 
 PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
            "annealed": annealed, "pushed": pushed,
-           "wideheading": wideheading, "randomized": randomized, "fast": fast}
+           "wideheading": wideheading,
+           "softheading": softheading, "randomized": randomized, "fast": fast}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

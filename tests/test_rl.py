@@ -100,6 +100,13 @@ def test_wideheading_is_wide_with_the_heading_penalty_and_late_candidates():
     assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
 
 
+def test_softheading_is_tuned_with_a_milder_heading_penalty_and_late_candidates():
+    cfg, tuned = rl.softheading(), rl.tuned()
+    assert rl.heading().env.reward.heading < cfg.env.reward.heading < tuned.env.reward.heading
+    assert dataclasses.replace(cfg, env=tuned.env, checkpoint_timesteps=()) == tuned
+    assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()

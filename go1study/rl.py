@@ -298,10 +298,8 @@ def fast() -> PPOConfig:
                                batch_size=256)
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "wide": wide, "heading": heading, "chosen": chosen, "long": long,
-           "annealed": annealed, "pushed": pushed,
-           "wideheading": wideheading,
-           "softheading": softheading, "randomized": randomized, "fast": fast}
+PRESETS = {f.__name__: f for f in (paper, tuned, wide, heading, chosen, long, annealed, pushed, wideheading,
+                                   softheading, randomized, fast)}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

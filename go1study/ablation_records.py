@@ -179,6 +179,16 @@ PPO_RECIPE += [
           notes="picked: 3.25 million steps; the others lost 21, 22 and 25 of the 80 pushes (rl.wide() with the "
           "same seed lost 2 of the 40 evaluation pushes, data/results/rl_policies.csv); trained in 638 s; seeds 1 "
           "and 2 not trained", commit="051fc0f67958"),
+    _rule("heading penalty -5 (rl.softheading())", "env.reward.heading=-5; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)",
+          "softheading", walk_falls=0, walk_vx_min_mps=0.492, walk_vx_max_mps=0.497, push_falls=4, push_met_bar=74,
+          notes="picked: 3.25 million steps (heading drift 0.7 deg); the others lost 4, 7 and 3 of the 80 pushes, "
+          "the last walking at 0.41-0.42 m/s; trained in 590 s, the rule 300 s", commit="eb71cf7ae9c5"),
+    _rule("heading penalty -5 (rl.softheading()), seed 1", "env.reward.heading=-5; seed=1; "
+          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "softheading", seed=1, walk_falls=0, walk_vx_min_mps=0.529,
+          walk_vx_max_mps=0.532, push_falls=6, push_met_bar=65,
+          notes="picked: the final 3.75 million steps (heading drift 3.5 deg, over the 3 deg bar); the others "
+          "lost 11, 25 and 30 of the 80 pushes; trained in 596 s, the rule 291 s; seed 2 not trained",
+          commit="eb71cf7ae9c5"),
 ]
 
 # --------------------------------------------------------------------------------------

@@ -332,11 +332,12 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # on the slippery floor.
 
 # %% [markdown]
-# Three variants of `heading()` at `tuned()`'s length were screened with training seed 0 on the
-# rule's own trials (5 walks and 80 pushes of tuning seeds per candidate) before any further seed
-# was trained: a step size that falls linearly to zero (`rl.annealed()`), training pushes of
-# 150–250 N (`rl.pushed()`) and `wide()`'s 32 × 128 rollouts with the heading penalty
-# (`rl.wideheading()`). The rows of the ablation table below are their picks; `chosen()` with the
+# Variants at `tuned()`'s length were screened with training seed 0 on the rule's own trials (5
+# walks and 80 pushes of tuning seeds per candidate) before any further seed was trained:
+# `heading()` with a step size that falls linearly to zero (`rl.annealed()`), with training pushes
+# of 150–250 N (`rl.pushed()`), `wide()`'s 32 × 128 rollouts with the heading penalty
+# (`rl.wideheading()`) and `tuned()` with a milder heading penalty (`rl.softheading()`, seeds 0 and
+# 1). The rows of the ablation table below are their picks; `chosen()` with the
 # same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`,
 # which also holds the screened runs' candidates on the evaluation seeds).
 

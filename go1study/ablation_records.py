@@ -152,6 +152,7 @@ _RULE = ("trained with `python -m go1study.rl train --preset {preset} --seed {se
 
 
 def _rule(variant, changed, preset, *, seed=0, steps=3_751_936, **values):
+    changed += "; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)"  # rl.LATE_CHECKPOINTS, every screened preset's
     return {"variant": variant, "changed_fields": changed, "total_timesteps": steps, "seed": seed,
             "action": "mean", "walks_n": 5, "push_n": 80, "chosen": False,
             "source": _RULE.format(preset=preset, seed=seed, steps=f"{steps:,}"), **values}
@@ -159,32 +160,30 @@ def _rule(variant, changed, preset, *, seed=0, steps=3_751_936, **values):
 
 PPO_RECIPE += [
     _rule("heading penalty, step size falling linearly to zero (rl.annealed())",
-          "env.reward.heading=-20; learning_rate_final=0; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "annealed",
+          "env.reward.heading=-20; learning_rate_final=0", "annealed",
           walk_falls=0, walk_vx_min_mps=0.435, walk_vx_max_mps=0.436, push_falls=21, push_met_bar=53,
           notes="picked: 3.0 million steps; no candidate walked within 0.5 +/- 0.05 m/s (0.419-0.436) and "
           "the others lost 10, 13 and 17 of the 80 pushes, every push off the band (heading() with a constant "
           "step size and the same seed: 2-6 of 80 at the same candidates, recipe chosen in "
           "data/ablations/ppo_checkpoints.csv); trained in 564 s; seeds 1 and 2 not trained", commit="c85ed4564a6e"),
     _rule("heading penalty, training pushes of 150-250 N (rl.pushed())",
-          "env.reward.heading=-20; env.push.min_force_n=150; env.push.max_force_n=250; "
-          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "pushed",
+          "env.reward.heading=-20; env.push.min_force_n=150; env.push.max_force_n=250", "pushed",
           walk_falls=0, walk_vx_min_mps=0.539, walk_vx_max_mps=0.545, push_falls=48, push_met_bar=1,
           notes="picked: 3.25 million steps; the others lost 49, 52 and 53 of the 80 pushes (heading() with "
           "pushes of 100-200 N and the same seed: 2-6 of 80 at the same candidates, recipe chosen in "
           "data/ablations/ppo_checkpoints.csv); trained in 581 s; seeds 1 and 2 not trained", commit="4b2cc6010ece"),
     _rule("32 envs x 128 steps with the heading penalty (rl.wideheading())",
-          "n_envs=32; n_steps=128; update_threads=0; env.reward.heading=-20; "
-          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "wideheading",
+          "n_envs=32; n_steps=128; update_threads=0; env.reward.heading=-20", "wideheading",
           walk_falls=0, walk_vx_min_mps=0.498, walk_vx_max_mps=0.503, push_falls=21, push_met_bar=58,
           notes="picked: 3.25 million steps; the others lost 21, 22 and 25 of the 80 pushes (rl.wide() with the "
           "same seed lost 2 of the 40 evaluation pushes, data/results/rl_policies.csv); trained in 638 s; seeds 1 "
           "and 2 not trained", commit="051fc0f67958"),
-    _rule("heading penalty -5 (rl.softheading())", "env.reward.heading=-5; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)",
-          "softheading", walk_falls=0, walk_vx_min_mps=0.492, walk_vx_max_mps=0.497, push_falls=4, push_met_bar=74,
+    _rule("heading penalty -5 (rl.softheading())", "env.reward.heading=-5", "softheading",
+          walk_falls=0, walk_vx_min_mps=0.492, walk_vx_max_mps=0.497, push_falls=4, push_met_bar=74,
           notes="picked: 3.25 million steps (heading drift 0.7 deg); the others lost 4, 7 and 3 of the 80 pushes, "
           "the last walking at 0.41-0.42 m/s; trained in 590 s, the rule 300 s", commit="eb71cf7ae9c5"),
-    _rule("heading penalty -5 (rl.softheading()), seed 1", "env.reward.heading=-5; seed=1; "
-          "checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", "softheading", seed=1, walk_falls=0, walk_vx_min_mps=0.529,
+    _rule("heading penalty -5 (rl.softheading()), seed 1", "env.reward.heading=-5; seed=1",
+          "softheading", seed=1, walk_falls=0, walk_vx_min_mps=0.529,
           walk_vx_max_mps=0.532, push_falls=6, push_met_bar=65,
           notes="picked: the final 3.75 million steps (heading drift 3.5 deg, over the 3 deg bar); the others "
           "lost 11, 25 and 30 of the 80 pushes; trained in 596 s, the rule 291 s; seed 2 not trained",

@@ -199,9 +199,13 @@ def heading() -> PPOConfig:
     much as 0.055 m/s of speed error in the narrow tracking kernel. A variant, evaluated beside the
     study's recipe (``python -m go1study.experiments.policies``).
     """
-    cfg = tuned()
+    return _with_heading_weight(tuned(), -20.0)
+
+
+def _with_heading_weight(cfg: PPOConfig, weight: float) -> PPOConfig:
+    """``cfg`` with its reward's ``heading`` weight (on yaw²) set to ``weight``."""
     return dataclasses.replace(cfg, env=dataclasses.replace(
-        cfg.env, reward=dataclasses.replace(cfg.env.reward, heading=-20.0)))
+        cfg.env, reward=dataclasses.replace(cfg.env.reward, heading=weight)))
 
 
 def chosen() -> PPOConfig:
@@ -231,9 +235,13 @@ def long() -> PPOConfig:
                                checkpoint_timesteps=tuple(range(4_000_000, 7_500_000, 500_000)))
 
 
+#: The snapshots (timesteps) the checkpoint rule judges beside the final policy in the screened variants.
+LATE_CHECKPOINTS = (3_000_000, 3_250_000, 3_500_000)
+
+
 def annealed() -> PPOConfig:
     """:func:`heading` with the step size falling linearly to zero over its 3.75 million steps, and
-    candidates after 3, 3.25 and 3.5 million beside the final one for the checkpoint rule.
+    the candidates :data:`LATE_CHECKPOINTS` for the checkpoint rule.
 
     With a constant step size a run's robustness to pushes swings by several falls in 40 from one
     candidate to the next (``data/ablations/ppo_checkpoints.csv``); a step size that shrinks to
@@ -243,13 +251,8 @@ def annealed() -> PPOConfig:
     return dataclasses.replace(heading(), learning_rate_final=0.0, checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
-#: The snapshots of :func:`annealed` and :func:`pushed` (timesteps), beside the final policy.
-LATE_CHECKPOINTS = (3_000_000, 3_250_000, 3_500_000)
-
-
 def pushed() -> PPOConfig:
-    """:func:`heading` trained under harder pushes, 150-250 N instead of 100-200 N, with candidates
-    after 3, 3.25 and 3.5 million steps beside the final one for the checkpoint rule.
+    """:func:`heading` under harder pushes, 150-250 N instead of 100-200 N, and :data:`LATE_CHECKPOINTS`.
 
     The bars push with 150 N, the middle of :func:`tuned`'s training range; here it is the gentlest
     push the policy meets in training. The length of :func:`tuned`, so it trains within the same time.
@@ -260,8 +263,8 @@ def pushed() -> PPOConfig:
 
 
 def wideheading() -> PPOConfig:
-    """:func:`wide` (32 envs × 128 steps per rollout) with :func:`heading`'s heading penalty and
-    candidates after 3, 3.25 and 3.5 million steps beside the final one for the checkpoint rule:
+    """:func:`wide` (32 envs × 128 steps per rollout) with :func:`heading`'s heading penalty and the
+    candidates :data:`LATE_CHECKPOINTS` for the checkpoint rule:
     ``wide``'s policies lost the fewest pushes of the recipes with three seeds, and drifted and
     missed the speed that the penalty and the rule's walks check."""
     return dataclasses.replace(wide(), env=heading().env, checkpoint_timesteps=LATE_CHECKPOINTS)
@@ -269,12 +272,9 @@ def wideheading() -> PPOConfig:
 
 def softheading() -> PPOConfig:
     """:func:`tuned` with a heading penalty 5 times its default (-5 on yaw², where :func:`heading`
-    has -20) and candidates after 3, 3.25 and 3.5 million steps for the checkpoint rule: ``heading``'s
+    has -20) and the candidates :data:`LATE_CHECKPOINTS` for the checkpoint rule: ``heading``'s
     policies drift under 2° but lost more pushes than ``tuned``'s, which drift about 6°."""
-    cfg = tuned()
-    reward = dataclasses.replace(cfg.env.reward, heading=-5.0)
-    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, reward=reward),
-                               checkpoint_timesteps=LATE_CHECKPOINTS)
+    return dataclasses.replace(_with_heading_weight(tuned(), -5.0), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
 def randomized() -> PPOConfig:

@@ -277,6 +277,19 @@ def softheading() -> PPOConfig:
     return dataclasses.replace(_with_heading_weight(tuned(), -5.0), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
+def fallpenalty() -> PPOConfig:
+    """:func:`heading` with a fall costing 300 instead of 2 (``reward.termination``, about 60 steps'
+    reward) and :data:`LATE_CHECKPOINTS`: at 2 a fall costs only the reward it forgoes, about 100
+    steps' worth at a discount of 0.99, and every trained policy still fell after some pushes."""
+    cfg = heading()
+    env = dataclasses.replace(cfg.env, reward=dataclasses.replace(cfg.env.reward, termination=FALL_PENALTY))
+    return dataclasses.replace(cfg, env=env, checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
+#: :func:`fallpenalty`'s ``reward.termination``.
+FALL_PENALTY = -300.0
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -299,7 +312,7 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {f.__name__: f for f in (paper, tuned, wide, heading, chosen, long, annealed, pushed, wideheading,
-                                   softheading, randomized, fast)}
+                                   softheading, fallpenalty, randomized, fast)}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:
@@ -460,37 +473,10 @@ class PPOController:
 
 
 def main(argv=None) -> None:
-    """``python -m go1study.rl train --preset long --out DIR [--timesteps N] [--seed S] [--checkpoint-every N]``."""
-    import argparse
+    """``python -m go1study.rl train --preset long --out DIR [...]``: :func:`go1study.training.main`."""
+    from go1study import training
 
-    p = argparse.ArgumentParser(prog="python -m go1study.rl", description=main.__doc__)
-    sub = p.add_subparsers(dest="cmd", required=True)
-    t = sub.add_parser("train", help="train a PPO policy")
-    t.add_argument("--preset", choices=sorted(PRESETS), default=STUDY_RECIPE)
-    t.add_argument("--out", required=True)
-    t.add_argument("--timesteps", type=int, default=None)
-    t.add_argument("--seed", type=int, default=None)
-    t.add_argument("--checkpoint-every", type=int, default=None,
-                   help="save a snapshot every N steps (replaces the preset's checkpoint_timesteps)")
-    t.add_argument("--no-choose", action="store_true",
-                   help="keep the final policy and leave the saved checkpoints unjudged (go1study.checkpoints)")
-    args = p.parse_args(argv)
-    cfg = PRESETS[args.preset]()
-    if args.timesteps is not None:
-        cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps)
-    if args.seed is not None:
-        cfg = dataclasses.replace(cfg, seed=args.seed)
-    if args.checkpoint_every is not None:
-        if args.checkpoint_every < 1:
-            p.error(f"--checkpoint-every must be a positive number of steps, got {args.checkpoint_every}")
-        cfg = dataclasses.replace(cfg, checkpoint_timesteps=tuple(range(args.checkpoint_every, cfg.total_timesteps,
-                                                                        args.checkpoint_every)))
-    out = train(cfg, args.out)
-    print(f"saved policy to {out}")
-    if cfg.checkpoint_timesteps and not args.no_choose:
-        from go1study import checkpoints
-
-        print(checkpoints.choose(out).to_string(index=False))
+    training.main(argv)
 
 
 if __name__ == "__main__":

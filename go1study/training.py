@@ -9,6 +9,7 @@ go1study.rl train`` is its command line.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import os
@@ -238,3 +239,38 @@ def save_policy(out: Path, model, venv, cfg: rl.PPOConfig, wall_s: float, curve,
             "cpu_count": os.cpu_count()}
     atomic_write_text(out / rl.POLICY_FILES["meta"], json.dumps(meta, indent=2))
     atomic_write_csv(out / rl.POLICY_FILES["curve"], curve)
+
+
+def main(argv=None) -> None:
+    """``python -m go1study.rl train --preset long --out DIR [--timesteps N] [--seed S] [--checkpoint-every N]``:
+    train a preset (:data:`go1study.rl.PRESETS`), then judge its candidates (:mod:`go1study.checkpoints`)."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m go1study.rl", description=main.__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("train", help="train a PPO policy")
+    t.add_argument("--preset", choices=sorted(rl.PRESETS), default=rl.STUDY_RECIPE)
+    t.add_argument("--out", required=True)
+    t.add_argument("--timesteps", type=int, default=None)
+    t.add_argument("--seed", type=int, default=None)
+    t.add_argument("--checkpoint-every", type=int, default=None,
+                   help="save a snapshot every N steps (replaces the preset's checkpoint_timesteps)")
+    t.add_argument("--no-choose", action="store_true",
+                   help="keep the final policy and leave the saved checkpoints unjudged (go1study.checkpoints)")
+    args = p.parse_args(argv)
+    cfg = rl.PRESETS[args.preset]()
+    if args.timesteps is not None:
+        cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps)
+    if args.seed is not None:
+        cfg = dataclasses.replace(cfg, seed=args.seed)
+    if args.checkpoint_every is not None:
+        if args.checkpoint_every < 1:
+            p.error(f"--checkpoint-every must be a positive number of steps, got {args.checkpoint_every}")
+        cfg = dataclasses.replace(cfg, checkpoint_timesteps=tuple(range(args.checkpoint_every, cfg.total_timesteps,
+                                                                        args.checkpoint_every)))
+    out = train(cfg, args.out)
+    print(f"saved policy to {out}")
+    if cfg.checkpoint_timesteps and not args.no_choose:
+        from go1study import checkpoints
+
+        print(checkpoints.choose(out).to_string(index=False))

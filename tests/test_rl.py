@@ -107,6 +107,13 @@ def test_softheading_is_tuned_with_a_milder_heading_penalty_and_late_candidates(
     assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
 
 
+def test_fallpenalty_is_heading_with_a_costly_fall_and_late_candidates():
+    cfg, base = rl.fallpenalty(), rl.heading()
+    assert cfg.env.reward.termination == rl.FALL_PENALTY < 100 * base.env.reward.termination < 0
+    assert dataclasses.replace(cfg, env=base.env, checkpoint_timesteps=()) == base
+    assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()

@@ -188,6 +188,13 @@ PPO_RECIPE += [
           notes="picked: the final 3.75 million steps (heading drift 3.5 deg, over the 3 deg bar); the others "
           "lost 11, 25 and 30 of the 80 pushes; trained in 596 s, the rule 291 s; seed 2 not trained",
           commit="eb71cf7ae9c5"),
+    _rule("heading penalty, a fall costing 300 (rl.fallpenalty())", "env.reward.heading=-20; env.reward.termination=-300",
+          "fallpenalty", walk_falls=0, walk_vx_min_mps=0.546, walk_vx_max_mps=0.548, push_falls=7, push_met_bar=60,
+          notes="picked: 3.25 million steps; the others lost 18, 7 and 6 of the 80 pushes, the last walking at "
+          "0.61 m/s; on the evaluation seeds the pick lost 1 of 40 pushes but 9 were off the band, walking at "
+          "0.545-0.549 m/s (data/ablations/ppo_checkpoints.csv); training episodes lasted 889 steps at the end "
+          "against 685 for heading(); trained in 699 s, the rule 328 s; seeds 1 and 2 not trained",
+          commit="b1e932225812"),
 ]
 
 # --------------------------------------------------------------------------------------

@@ -271,8 +271,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
-    (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times and
-    ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed);
+    (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
+    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1), and ``_v3p03`` 3 times with its
+    ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed);
     ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
     Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
     ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
@@ -308,6 +309,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
         "tuned_fp20_cc_cold_vi_v5": dataclasses.replace(study, cost=cc.with_weight("velocity", 5.0)),
         "tuned_fp20_cc_cold_vi_v3p03": dataclasses.replace(study, cost=_velocity_term(cc, 3.0, 0.03)),
+        "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc.with_weight("velocity", 3.0)),
+        "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1,
+                                                            cost=cc.with_weight("velocity", 3.0)),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(
             study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),

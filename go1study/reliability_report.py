@@ -246,10 +246,10 @@ STANCE_WIDTH_WEIGHT = 1000.0
 RAIBERT_GAIN_S = 0.17
 
 
-def _velocity_term(cost, weight: float, norm_param: float):
-    """``cost`` with the velocity term's weight and ``smooth_abs`` parameter replaced."""
-    terms = tuple(dataclasses.replace(t, weight=weight, norm_param=norm_param) if t.residual == "velocity" else t
-                  for t in cost.terms)
+def _velocity_term(cost, weight: float, norm_param: float, norm: str = "smooth_abs"):
+    """``cost`` with the velocity term's weight, norm and norm parameter replaced."""
+    terms = tuple(dataclasses.replace(t, weight=weight, norm=norm, norm_param=norm_param)
+                  if t.residual == "velocity" else t for t in cost.terms)
     return dataclasses.replace(cost, terms=terms)
 
 
@@ -272,8 +272,10 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1), and ``_v3p03`` 3 times with its
-    ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed);
+    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1), ``_v3p03`` 3 times with its
+    ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed), and ``_vq10`` makes it quadratic
+    with weight 10 (about the study's cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s: a
+    faster return after a push without a harder pull on the walk's small errors);
     ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
     Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
     ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
@@ -312,6 +314,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc.with_weight("velocity", 3.0)),
         "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1,
                                                             cost=cc.with_weight("velocity", 3.0)),
+        "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(
             study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),

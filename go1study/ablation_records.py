@@ -195,6 +195,16 @@ PPO_RECIPE += [
           "0.545-0.549 m/s (data/ablations/ppo_checkpoints.csv); training episodes lasted 889 steps at the end "
           "against 685 for heading(); trained in 699 s, the rule 328 s; seeds 1 and 2 not trained",
           commit="b1e932225812"),
+    {**_rule("heading penalty, a fall costing 300 (rl.fallpenalty()), sampled actions",
+             "env.reward.heading=-20; env.reward.termination=-300", "fallpenalty", steps=3_252_224,
+             walk_falls=1, walk_vx_min_mps=0.471, walk_vx_max_mps=0.495, push_falls=10, push_met_bar=27,
+             notes="the pick (3.25 million steps) with actions drawn from its Gaussian instead of its mean: more "
+             "falls (10 of 80 pushes against 7, and 1 of 5 walks) and heading drift 3.1 deg, so the rule's "
+             "mean action stays", commit="0b6a9a0905ae"),
+     "action": "sample",
+     "source": "the checkpoint rule's trials (go1study.checkpoints.score: 5 walks of 60 s on tuning seeds 0-4, "
+               "80 pushes of 150 N x 0.2 s on tuning seeds 0-19) on a copy of the pick whose evaluation.json "
+               "says deterministic: false"},
 ]
 
 # --------------------------------------------------------------------------------------

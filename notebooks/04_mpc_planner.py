@@ -19,7 +19,7 @@
 # replan, the cost terms that score them, and what the paper's own settings do on our Go1.
 # Notebook 05 tunes the planner; notebook 06 measures how reliably it walks.
 #
-# **How long it takes.** About a minute on a 2-core machine: one replan for the figure and a 5 s
+# **How long it takes.** Half a minute on a 2-core machine (29 s measured): one replan for the figure and a 5 s
 # walk with the paper's settings (cached afterwards). Fast mode (`GO1STUDY_FAST=1`): a smaller
 # planner (`planner.fast()`) and a 1 s walk; seconds.
 

@@ -21,8 +21,8 @@
 #
 # **How long it takes.** 14 minutes on a 2-core machine without a GPU (840 s measured, nothing
 # cached): the sweep is 27 settings × 2 seeds × 5 simulated seconds, and the planner runs at
-# roughly a third of real time (270 simulated seconds of sweep in 840 s, with the rest). Every trial is cached by the hash of
-# its config, so a rerun takes seconds and an interrupted sweep resumes where it stopped. In fast
+# roughly a third of real time, so the sweep's 270 simulated seconds are most of it. Every trial
+# is cached by the hash of its config, so a rerun takes seconds and an interrupted sweep resumes where it stopped. In fast
 # mode (`GO1STUDY_FAST=1`) the same cells run a 2 × 2 sweep of 1 s walks with tiny planners:
 # well under a minute.
 

@@ -338,8 +338,13 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   3 times with its norm sharpened to 0.03 m/s (`_v3p03`), steadies the speed and brings 12 and 9
 #   of the 24 pushes of seeds 1–6 back in time, but the planner then trades balance for speed:
 #   `_v5` fell in 2 of its 6 walks and 5 of its 24 pushes (four with the legs touching), `_v3p03`
-#   in 2 of 6 and 7 of 24. No setting on the curve both holds every push and steadies the speed;
-#   the study keeps `_cc_cold_vi`, which fell least (with `_e10`).
+#   in 2 of 6 and 7 of 24. Weighing it 3 times with the study's norm (`_v3`), also exploring with
+#   0.1 (`_v3_e10`), brings 12 and 13 of the 24 back, and falls in 2 and 1 of the 6 walks and 2
+#   and 1 of the 24 pushes. A quadratic velocity term of weight 10 (`_vq10`: about the study's
+#   cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s) was meant to pull harder only after a
+#   push; it brought 2 of 24 back and fell in 3 of its 24 pushes. No setting on the curve both
+#   holds every push and steadies the speed; the study keeps `_cc_cold_vi`, which fell least
+#   (with `_e10`).
 # * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
 #   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
 #   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;

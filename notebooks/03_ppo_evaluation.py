@@ -19,9 +19,11 @@
 # hardest, what its gait looks like, a small Optuna study (the tuning method the paper used), and
 # what was tried before the shipped recipe was chosen.
 #
-# **How long it takes.** On a 2-core machine: the walks and pushes take a minute or two (PPO runs
-# at about 30× real time), the bars' trials of every shipped policy about a minute per policy, the videos a minute, the Optuna study (6 trials of 200 000 steps) about
-# 12 minutes: **about 15 minutes**. Finished trials are cached, so a rerun takes about a minute.
+# **How long it takes.** On a 2-core machine, **about 30 minutes** (1,782 s measured, nothing
+# cached, trials run one at a time): the bars' trials of every shipped policy (15 policies × 70
+# trials) are most of it, the walks, pushes and videos before them a few minutes, the Optuna study
+# (6 trials of 200 000 steps) and the rest after them about 5 minutes. Finished trials are cached,
+# so a rerun takes about a minute.
 # Fast mode (`GO1STUDY_FAST=1`): one seed, short walks and a 2-trial study of 512 steps; well under
 # a minute.
 

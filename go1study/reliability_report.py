@@ -272,7 +272,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1), ``_v3p03`` 3 times with its
+    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a replan), ``_v3p03`` 3 times with its
     ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed), and ``_vq10`` makes it quadratic
     with weight 10 (about the study's cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s: a
     faster return after a push without a harder pull on the walk's small errors);
@@ -314,6 +314,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc.with_weight("velocity", 3.0)),
         "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1,
                                                             cost=cc.with_weight("velocity", 3.0)),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2,
+                                                                cost=cc.with_weight("velocity", 3.0)),
         "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(

@@ -342,9 +342,11 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   0.1 (`_v3_e10`), brings 12 and 13 of the 24 back, and falls in 2 and 1 of the 6 walks and 2
 #   and 1 of the 24 pushes. A quadratic velocity term of weight 10 (`_vq10`: about the study's
 #   cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s) was meant to pull harder only after a
-#   push; it brought 2 of 24 back and fell in 3 of its 24 pushes. No setting on the curve both
-#   holds every push and steadies the speed; the study keeps `_cc_cold_vi`, which fell least
-#   (with `_e10`).
+#   push; it brought 2 of 24 back and fell in 3 of its 24 pushes. Compute changes the trade:
+#   `_v3_e10` with two rounds of predictive sampling per replan (`_v3_e10_it2`, twice the rollouts
+#   per second, about 0.2 of real time per one-thread worker) fell in none of its 6 walks and 24
+#   pushes and brought 23 of the 24 back within 2 s. It has not been run on the evaluation seeds
+#   yet, so the study still keeps `_cc_cold_vi`, which fell least at one round (with `_e10`).
 # * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
 #   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
 #   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;

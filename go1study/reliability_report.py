@@ -272,8 +272,8 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a replan), ``_v3p03`` 3 times with its
-    ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed), and ``_vq10`` makes it quadratic
+    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a
+    replan), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier speed), and ``_vq10`` makes it quadratic
     with weight 10 (about the study's cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s: a
     faster return after a push without a harder pull on the walk's small errors);
     ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
@@ -288,6 +288,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
     study = plannerlib.study()
     cc = study.cost  # fp20 with calf_clearance
+    cc_v3 = cc.with_weight("velocity", 3.0)
     planners = {
         "paper": paper,
         "paper_it3": dataclasses.replace(paper, iterations=3),
@@ -311,11 +312,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
         "tuned_fp20_cc_cold_vi_v5": dataclasses.replace(study, cost=cc.with_weight("velocity", 5.0)),
         "tuned_fp20_cc_cold_vi_v3p03": dataclasses.replace(study, cost=_velocity_term(cc, 3.0, 0.03)),
-        "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc.with_weight("velocity", 3.0)),
-        "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1,
-                                                            cost=cc.with_weight("velocity", 3.0)),
-        "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2,
-                                                                cost=cc.with_weight("velocity", 3.0)),
+        "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(

@@ -199,13 +199,13 @@ def heading() -> PPOConfig:
     much as 0.055 m/s of speed error in the narrow tracking kernel. A variant, evaluated beside the
     study's recipe (``python -m go1study.experiments.policies``).
     """
-    return _with_heading_weight(tuned(), -20.0)
+    return _with_reward(tuned(), heading=-20.0)
 
 
-def _with_heading_weight(cfg: PPOConfig, weight: float) -> PPOConfig:
-    """``cfg`` with its reward's ``heading`` weight (on yaw²) set to ``weight``."""
+def _with_reward(cfg: PPOConfig, **weights) -> PPOConfig:
+    """``cfg`` with these fields of its env's :class:`~go1study.env.RewardConfig` replaced."""
     return dataclasses.replace(cfg, env=dataclasses.replace(
-        cfg.env, reward=dataclasses.replace(cfg.env.reward, heading=weight)))
+        cfg.env, reward=dataclasses.replace(cfg.env.reward, **weights)))
 
 
 def chosen() -> PPOConfig:
@@ -274,16 +274,14 @@ def softheading() -> PPOConfig:
     """:func:`tuned` with a heading penalty 5 times its default (-5 on yaw², where :func:`heading`
     has -20) and the candidates :data:`LATE_CHECKPOINTS` for the checkpoint rule: ``heading``'s
     policies drift under 2° but lost more pushes than ``tuned``'s, which drift about 6°."""
-    return dataclasses.replace(_with_heading_weight(tuned(), -5.0), checkpoint_timesteps=LATE_CHECKPOINTS)
+    return dataclasses.replace(_with_reward(tuned(), heading=-5.0), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
 def fallpenalty() -> PPOConfig:
     """:func:`heading` with a fall costing 300 instead of 2 (``reward.termination``, about 60 steps'
     reward) and :data:`LATE_CHECKPOINTS`: at 2 a fall costs only the reward it forgoes, about 100
     steps' worth at a discount of 0.99, and every trained policy still fell after some pushes."""
-    cfg = heading()
-    env = dataclasses.replace(cfg.env, reward=dataclasses.replace(cfg.env.reward, termination=FALL_PENALTY))
-    return dataclasses.replace(cfg, env=env, checkpoint_timesteps=LATE_CHECKPOINTS)
+    return dataclasses.replace(_with_reward(heading(), termination=FALL_PENALTY), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
 #: :func:`fallpenalty`'s ``reward.termination``.

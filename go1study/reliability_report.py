@@ -274,8 +274,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
     ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a
     replan), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
-    speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s: a
-    faster return after a push without a harder pull on the walk's small errors);
+    speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s
+    off the goal, 3 times it at 0.5 m/s: a faster return after a push without a harder pull on the
+    walk's small errors);
     ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
     Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
     ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the

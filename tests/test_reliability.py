@@ -254,3 +254,15 @@ def test_the_feet_table_merges_each_planners_walks(tmp_path):
     assert table[table["seed"] == 2].groupby("planner")["contacts"].first().nunique() == 1
     meta = json.loads(path.with_suffix(".meta.json").read_text())
     assert set(meta["planners"]) == {"a", "b"} and meta["rows"] == 3
+
+
+def test_the_responsive_preset_is_the_curves_two_round_planner_and_differs_from_the_study_only_as_named():
+    responsive, study = planner.responsive(), planner.study()
+    assert responsive == report.curve_planners()["tuned_fp20_cc_cold_vi_v3_e10_it2"]
+    assert planner.PRESETS["responsive"]() == responsive
+    changed = {f.name for f in dataclasses.fields(study) if getattr(study, f.name) != getattr(responsive, f.name)}
+    assert changed == {"exploration", "iterations", "cost"}
+    assert (responsive.iterations, responsive.exploration) == (2, 0.1)
+    assert responsive.rollouts_per_replan == 2 * study.rollouts_per_replan
+    weights = [{t.residual: t.weight for t in c.cost.terms} for c in (study, responsive)]
+    assert weights[1] == {**weights[0], "velocity": 3 * weights[0]["velocity"]}

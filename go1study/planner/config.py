@@ -236,6 +236,24 @@ def study() -> PlannerConfig:
                                velocity_integral_gain=VELOCITY_INTEGRAL_GAIN)
 
 
+def responsive() -> PlannerConfig:
+    """:func:`study` with two rounds of predictive sampling per replan, the speed term weighed 3
+    times and exploration 0.1: the setting of the compute curve that came back to the command
+    after the tuning seeds' pushes.
+
+    At one round per replan a heavier speed term returns the walk to the command sooner but falls
+    more; the second round (each resampling around the first round's winner, which stays a
+    candidate) pays for it with twice the rollouts. Still plain predictive sampling. Chosen in
+    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
+    base = study()
+    return dataclasses.replace(base, exploration=0.1, iterations=2,
+                               cost=base.cost.with_weight("velocity", RESPONSIVE_VELOCITY_WEIGHT))
+
+
+#: Weight of the speed term in :func:`responsive`: three times :func:`study`'s.
+RESPONSIVE_VELOCITY_WEIGHT = 3.0
+
+
 #: Weight of ``calf_clearance`` in :func:`study`: three times the knee and shin clearance terms',
 #: which a calf on the ground beside a sunken foot slipped past.
 CALF_CLEARANCE_WEIGHT = 3000.0
@@ -245,4 +263,5 @@ CALF_CLEARANCE_WEIGHT = 3000.0
 VELOCITY_INTEGRAL_GAIN = 1.0
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study}
+PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study,
+           "responsive": responsive}

@@ -423,7 +423,7 @@ def main(argv=None) -> None:
     """``python -m go1study.reliability {bars,curve}``: run a reliability sweep and write its table."""
     from go1study import experiments, seeds as seedlib
     from go1study.reliability_report import bars, compute_curve, curve_planners, falls_by_condition, CURVE_SEEDS, \
-        CURVE_CONDITIONS, curve_meta, merge_curve_rows, write_compute_table
+        CURVE_CONDITIONS, curve_meta, merge_bars_rows, merge_curve_rows, write_compute_table
 
     p = argparse.ArgumentParser(prog="python -m go1study.reliability", description=main.__doc__)
     p.add_argument("what", choices=("bars", "curve", "feet"),
@@ -480,10 +480,14 @@ def main(argv=None) -> None:
             check_choice("--planners", n, plannerlib.PRESETS)
         conditions = (args.conditions or ",".join(CONDITIONS)).split(",")
         planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
-        table = sweep(planners, conditions, seedlib.evaluation_seeds(args.seeds), cfg=cfg,
-                      cached_only=args.cached_only)
-        path = experiments.write_results("mpc_reliability", seedlib.check_evaluation_seeds(table), config=cfg,
-                                         extra={"planners": {n: config_to_dict(c) for n, c in planners.items()}})
+        eval_seeds = seedlib.evaluation_seeds(args.seeds)
+        table = sweep(planners, conditions, eval_seeds, cfg=cfg, cached_only=args.cached_only)
+        if len(table) < len(planners) * len(conditions) * len(eval_seeds):
+            print(f"{len(table)} of {len(planners) * len(conditions) * len(eval_seeds)} trials are cached: "
+                  "the table is not written (run without --cached-only to run the others)")
+            return
+        table, extra = merge_bars_rows(seedlib.check_evaluation_seeds(table), planners)
+        path = experiments.write_results("mpc_reliability", table, config=cfg, extra=extra)
         for n in names:
             print(bars(table, n, cfg).to_string(index=False))
     print(falls_by_condition(table).to_string(index=False))

@@ -352,14 +352,30 @@ def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra:
 def curve_meta(planners: dict, cfg: ReliabilityConfig, partial: bool) -> dict:
     """The compute table's meta for a run of ``planners``: their configs and, for every planner in
     the table, the commit that ran its trials (a partial run keeps the other planners' entries)."""
-    from go1study.experiments.results import git_state
-
     meta_path = COMPUTE_TABLE.with_suffix(".meta.json")
     old = json.loads(meta_path.read_text()) if partial and meta_path.is_file() else {}
+    return {"trials": config_to_dict(cfg), **_planner_meta(planners, old)}
+
+
+def _planner_meta(planners: dict, old: dict) -> dict:
+    from go1study.experiments.results import git_state
+
     configs = {**old.get("planners", {}), **{n: config_to_dict(c) for n, c in planners.items()}}
     commits = old.get("planner_commits") or {n: old.get("git_commit") for n in old.get("planners", {})}
     commits.update({n: git_state().get("git_commit") for n in planners})
-    return {"trials": config_to_dict(cfg), "planners": configs, "planner_commits": commits}
+    return {"planners": configs, "planner_commits": commits}
+
+
+def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, dict]:
+    """The committed evaluation table (``mpc_reliability``) with the trials of ``new`` replaced by
+    its rows, and the meta's ``planners`` and ``planner_commits`` for every planner in it: running
+    the bars of one planner keeps the others' rows."""
+    from go1study.experiments.results import read_results_record, results_path
+
+    record = read_results_record("mpc_reliability") or {}
+    old = {**record.get("extra", {}), "git_commit": record.get("git_commit")}
+    return _merge_rows(results_path("mpc_reliability"), new, ["planner", "condition", "seed"]), \
+        _planner_meta(planners, old)
 
 
 def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFrame:

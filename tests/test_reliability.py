@@ -266,3 +266,26 @@ def test_the_responsive_preset_is_the_curves_two_round_planner_and_differs_from_
     assert responsive.rollouts_per_replan == 2 * study.rollouts_per_replan
     weights = [{t.residual: t.weight for t in c.cost.terms} for c in (study, responsive)]
     assert weights[1] == {**weights[0], "velocity": 3 * weights[0]["velocity"]}
+
+
+def test_the_bars_of_one_planner_keep_the_other_planners_rows_and_configs(tmp_path, monkeypatch):
+    from go1study.experiments import results
+
+    monkeypatch.setattr(results, "results_dir", lambda: tmp_path)
+    old = pd.concat([_table(1, 0).assign(planner="a"), _table(2, 0).assign(planner="b")])
+    results.write_results("mpc_reliability", old, extra={"planners": {"a": {"n": 1}, "b": {"n": 2}}})
+    merged, extra = report.merge_bars_rows(_table(0, 3).assign(planner="b"), {"b": TINY})
+    assert len(merged) == len(old)
+    assert merged.groupby("planner")["failed"].sum().to_dict() == {"a": 1, "b": 3}
+    assert extra["planners"]["a"] == {"n": 1} and extra["planners"]["b"]["n_samples"] == TINY.n_samples
+    assert set(extra["planner_commits"]) == {"a", "b"}
+
+
+def test_cached_only_bars_with_trials_missing_write_no_table(tmp_path, monkeypatch, capsys):
+    from go1study.experiments import results
+
+    monkeypatch.setattr(results, "results_dir", lambda: tmp_path / "results")
+    monkeypatch.setattr(reliability, "trials_dir", lambda: tmp_path / "trials")
+    reliability.main(["bars", "--planners", "study", "--seeds", "1", "--cached-only"])
+    assert "0 of 7 trials are cached" in capsys.readouterr().out
+    assert not (tmp_path / "results").exists() or not any((tmp_path / "results").iterdir())

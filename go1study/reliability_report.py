@@ -316,6 +316,11 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2, cost=cc_v3),
+        # Two rounds at the study's compute: 16 candidates a round, or a replan every 0.02 s.
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_n16": dataclasses.replace(
+            study, exploration=0.1, iterations=2, n_samples=16, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_rp2": dataclasses.replace(
+            study, exploration=0.1, iterations=2, replan_period_s=0.02, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(

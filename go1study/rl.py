@@ -288,6 +288,14 @@ def fallpenalty() -> PPOConfig:
 FALL_PENALTY = -300.0
 
 
+def net256() -> PPOConfig:
+    """:func:`heading` with two hidden layers of 256 units instead of 128 (the policy and the value
+    function) and :data:`LATE_CHECKPOINTS`: every reward, push and schedule change tried left each
+    training seed losing 1-7 of 40 pushes, and the network's size is the one part of the recipe
+    none of them changed."""
+    return dataclasses.replace(heading(), net_arch=(256, 256), checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -310,7 +318,7 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {f.__name__: f for f in (paper, tuned, wide, heading, chosen, long, annealed, pushed, wideheading,
-                                   softheading, fallpenalty, randomized, fast)}
+                                   softheading, fallpenalty, net256, randomized, fast)}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

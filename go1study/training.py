@@ -260,7 +260,11 @@ def main(argv=None) -> None:
     args = p.parse_args(argv)
     cfg = rl.PRESETS[args.preset]()
     if args.timesteps is not None:
-        cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps)
+        kept = tuple(t for t in cfg.checkpoint_timesteps if t < args.timesteps)
+        if kept != cfg.checkpoint_timesteps:
+            print(f"--timesteps {args.timesteps}: the preset's candidates at or after it are left out "
+                  f"({len(cfg.checkpoint_timesteps) - len(kept)} of {len(cfg.checkpoint_timesteps)})")
+        cfg = dataclasses.replace(cfg, total_timesteps=args.timesteps, checkpoint_timesteps=kept)
     if args.seed is not None:
         cfg = dataclasses.replace(cfg, seed=args.seed)
     if args.checkpoint_every is not None:

@@ -114,6 +114,13 @@ def test_fallpenalty_is_heading_with_a_costly_fall_and_late_candidates():
     assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
 
 
+def test_net256_is_heading_with_wider_layers_and_late_candidates():
+    cfg, base = rl.net256(), rl.heading()
+    assert cfg.net_arch == (256, 256) and base.net_arch == (128, 128)
+    assert dataclasses.replace(cfg, net_arch=base.net_arch, checkpoint_timesteps=()) == base
+    assert cfg.checkpoint_timesteps == rl.LATE_CHECKPOINTS
+
+
 def test_chosen_is_heading_with_snapshots_before_the_end():
     cfg = rl.chosen()
     assert dataclasses.replace(cfg, checkpoint_timesteps=()) == rl.heading()

@@ -1,7 +1,7 @@
 """Real-time factor of the MPC controller through the shared runner, on a walk and on a push trial.
 
 Runs ``planner.study()`` (the comparison's MPC), ``planner.tuned()``, ``planner.paper()`` and
-``planner.refined()`` (one cross-entropy iteration per replan), each on a flat walk and on one
+``planner.refined()`` (one cross-entropy iteration per replan), or the ``--presets`` named, each on a flat walk and on one
 150 N push trial of notebook 08, ``--repeats`` times, the presets taking turns so that a change of
 the machine's speed hits them alike. Per preset and trial it prints the median real-time factor
 (simulated seconds per wall second, planning included) with the range of the repeats, the median
@@ -10,7 +10,7 @@ planning spent in rollouts. The last line is the lower of the study planner's tw
 with nothing else on the machine: these are wall-clock numbers, and this machine's speed drifts by
 30-40 % over a day, so compare presets within one run.
 
-    python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N] [--repeats 3] [--push-seed 1]
+    python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N] [--presets study,tuned] [--repeats 3] [--push-seed 1]
                                        [--push-direction -y] [--push-start S] [--after-push 2.5]
 """
 
@@ -23,6 +23,7 @@ import numpy as np
 
 import go1study  # noqa: F401  (sets the GL backend before mujoco loads)
 from go1study import experiments, planner
+from go1study._validate import check_choice
 from go1study.runner import run
 
 
@@ -30,6 +31,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=4.0, help="simulated seconds of the walk")
     p.add_argument("--threads", type=int, default=None, help="rollout threads (default: all cores)")
+    p.add_argument("--presets", default="study,tuned,paper,refined",
+                   help=f"comma-separated presets of go1study.planner ({', '.join(planner.PRESETS)}), study among them")
     p.add_argument("--repeats", type=int, default=3, help="runs of each preset and trial, taking turns")
     p.add_argument("--push-seed", type=int, default=1, help="seed of the push trial (it sets the push time)")
     p.add_argument("--push-direction", default="-y", choices=experiments.PUSH_DIRECTIONS)
@@ -40,12 +43,12 @@ def main() -> None:
     if args.repeats < 1:
         p.error(f"--repeats must be at least 1, got {args.repeats}")
     timing = {} if args.push_start is None else {"earliest_s": args.push_start, "spread_s": 0.0, "duration_s": 0.0}
-    configs = {
-        "study": planner.study(),
-        "tuned": planner.tuned(),
-        "paper": planner.paper(),
-        "refined": planner.refined(),
-    }
+    names = [n for n in args.presets.split(",") if n]
+    for n in names:
+        check_choice("--presets", n, planner.PRESETS)
+    if "study" not in names:
+        p.error(f"--presets must include study (its last line is the study planner's), got {args.presets!r}")
+    configs = {n: planner.PRESETS[n]() for n in names}
     scenarios = {
         f"walk {args.duration:g} s": experiments.walk_scenario(0, duration_s=args.duration),
         f"push {args.push_direction} seed {args.push_seed}": experiments.push_scenario(

@@ -38,3 +38,8 @@ def test_bench_mpc_rtf_reports_each_planner():
     m = re.fullmatch(r"study planner real-time factor: (\d+\.\d\d)", lines[-1])
     assert m, lines[-1]
     assert float(m.group(1)) == min(study)
+
+def test_bench_mpc_rtf_names_a_bad_preset_list():
+    script = str(paths.REPO_ROOT / "benchmarks" / "bench_mpc_rtf.py")
+    out = subprocess.run([sys.executable, script, "--presets", "tuned"], capture_output=True, text=True, timeout=180)
+    assert out.returncode == 2 and "--presets must include study" in out.stderr, out.stderr

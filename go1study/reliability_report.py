@@ -21,6 +21,7 @@ from go1study import planner as plannerlib
 from go1study._validate import check_choice, check_int
 from go1study.io import atomic_write_text, config_to_dict
 from go1study.paths import DATA_DIR
+from go1study.planner.curve import RAIBERT_GAIN_S, STANCE_WIDTH_WEIGHT, curve_planners  # noqa: F401
 from go1study.reliability import PUSH_CONDITIONS, RecordedTrial, ReliabilityConfig, default_config
 
 
@@ -238,109 +239,6 @@ CURVE_SEEDS = (1, 2, 3)
 CURVE_CONDITIONS = ("flat_60s", "push_+y", "push_-y")
 
 
-#: Weight of ``stance_width`` in the ``_sw`` planners: that of the clearance terms, which also stand
-#: for contacts the feet-only planning model cannot see.
-STANCE_WIDTH_WEIGHT = 1000.0
-
-#: Raibert's foot-placement gain: the capture time √(h/g) of the trunk at about 0.28 m (s).
-RAIBERT_GAIN_S = 0.17
-
-
-def _velocity_term(cost, weight: float, norm_param: float, norm: str = "smooth_abs"):
-    """``cost`` with the velocity term's weight, norm and norm parameter replaced."""
-    terms = tuple(dataclasses.replace(t, weight=weight, norm=norm, norm_param=norm_param)
-                  if t.residual == "velocity" else t for t in cost.terms)
-    return dataclasses.replace(cost, terms=terms)
-
-
-def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
-    """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
-    and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
-    simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
-    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20); after it,
-    ``_v2``/``_v3`` weigh the velocity term 2 or 3 times (tracking), ``_it2`` plans two rounds,
-    ``_h4`` over 0.4 s, ``_tol8`` frees the feet within 8 cm, ``_raibert`` shifts the feet's home by
-    Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second;
-    ``_sw`` adds ``stance_width`` (weight :data:`STANCE_WIDTH_WEIGHT`: the left and right feet kept
-    apart, where the feet-only planning model let them cross and strike each other), and ``_hd3``
-    weighs the heading term 3 times; ``_cc`` adds ``calf_clearance`` (weight
-    :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`, 3 cm: the lower calves kept off the
-    terrain, where a foot sunk into the ground let a calf touch it unseen),
-    and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it;
-    ``_cc_cold_vi`` starts the planning model's solver cold (cheaper rollouts of the same physics)
-    and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
-    :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
-    ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
-    (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a
-    replan), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
-    speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s
-    off the goal, 3 times it at 0.5 m/s: a faster return after a push without a harder pull on the
-    walk's small errors);
-    ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
-    Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
-    ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
-    cycle (``CostParams.duty_factor``: all four feet down between the swings, where pushes that
-    met the walk on one foot or none fell most), and ``_cc_cold_vi_g300`` weighs the ``gait`` term
-    twice (300: the feet held closer to the trot's schedule)."""
-    paper, tuned = plannerlib.paper(), plannerlib.tuned()
-    fp20 = tuned.cost.with_weight("foot_placement", 20.0)
-    sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
-    sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
-    study = plannerlib.study()
-    cc = study.cost  # fp20 with calf_clearance
-    cc_v3 = cc.with_weight("velocity", 3.0)
-    planners = {
-        "paper": paper,
-        "paper_it3": dataclasses.replace(paper, iterations=3),
-        "paper_it10": dataclasses.replace(paper, iterations=10),
-        "tuned": tuned,
-        "tuned_it2": dataclasses.replace(tuned, iterations=2),
-        "tuned_fp20": dataclasses.replace(tuned, cost=fp20),
-        "tuned_fp20_tol8": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_tol_m=0.08)),
-        "tuned_fp20_v2": dataclasses.replace(tuned, cost=fp20.with_weight("velocity", 2.0)),
-        "tuned_fp20_v3": dataclasses.replace(tuned, cost=fp20.with_weight("velocity", 3.0)),
-        "tuned_fp20_v3_it2": dataclasses.replace(tuned, iterations=2, cost=fp20.with_weight("velocity", 3.0)),
-        "tuned_fp20_v3_h4": dataclasses.replace(tuned, horizon_s=0.4, cost=fp20.with_weight("velocity", 3.0)),
-        "tuned_fp20_raibert": dataclasses.replace(tuned, cost=fp20.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
-        "tuned_fp20_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=fp20),
-        "tuned_fp20_sw": dataclasses.replace(tuned, cost=sw),
-        "tuned_fp20_cc": dataclasses.replace(tuned, cost=cc),
-        "tuned_fp20_cc_v2": dataclasses.replace(tuned, cost=cc.with_weight("velocity", 2.0)),
-        "tuned_fp20_cc_sw": dataclasses.replace(tuned, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
-        "tuned_fp20_cc_cold_vi": study,
-        "tuned_fp20_cc_cold_vi_e10": dataclasses.replace(study, exploration=0.1),
-        "tuned_fp20_cc_cold_vi_nofl": dataclasses.replace(study, planning_frictionloss=False),
-        "tuned_fp20_cc_cold_vi_v5": dataclasses.replace(study, cost=cc.with_weight("velocity", 5.0)),
-        "tuned_fp20_cc_cold_vi_v3p03": dataclasses.replace(study, cost=_velocity_term(cc, 3.0, 0.03)),
-        "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc_v3),
-        "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1, cost=cc_v3),
-        "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2, cost=cc_v3),
-        # Two rounds at the study's compute: 16 candidates a round, or a replan every 0.02 s.
-        "tuned_fp20_cc_cold_vi_v3_e10_it2_n16": dataclasses.replace(
-            study, exploration=0.1, iterations=2, n_samples=16, cost=cc_v3),
-        "tuned_fp20_cc_cold_vi_v3_e10_it2_rp2": dataclasses.replace(
-            study, exploration=0.1, iterations=2, replan_period_s=0.02, cost=cc_v3),
-        "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
-        "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
-        "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(
-            study, cost=cc.with_params(foot_placement_gain_s=RAIBERT_GAIN_S)),
-        "tuned_fp20_cc_cold_vi_d60": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.6)),
-        "tuned_fp20_cc_cold_vi_d65": dataclasses.replace(study, cost=cc.with_params(duty_factor=0.65)),
-        "tuned_fp20_cc_cold_vi_g300": dataclasses.replace(study, cost=cc.with_weight("gait", 300.0)),
-        "tuned_fp20_sw_v3_hd3_ramp1": dataclasses.replace(tuned, goal_ramp_s=1.0, cost=sw_v3_hd3),
-        "tuned_fp20_sw_v3_hd3_ramp1_h4": dataclasses.replace(tuned, goal_ramp_s=1.0, horizon_s=0.4, cost=sw_v3_hd3),
-        "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
-        "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
-    }
-    if not fastmode.is_fast():
-        return planners
-    # Fast mode: three of them, each with at most 8 candidates over at most 0.2 s.
-    return {name: dataclasses.replace(planners[name], n_samples=min(planners[name].n_samples, 8),
-                                      horizon_s=min(planners[name].horizon_s, 0.2))
-            for name in ("paper", "tuned", "tuned_fp20")}
-
-
 def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra: dict | None = None) -> Path:
     """Write the compute-curve trials (tuning seeds) atomically, with a ``.meta.json`` record."""
     from go1study.experiments.results import provenance
@@ -374,13 +272,37 @@ def _planner_meta(planners: dict, old: dict) -> dict:
 def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, dict]:
     """The committed evaluation table (``mpc_reliability``) with the trials of ``new`` replaced by
     its rows, and the meta's ``planners`` and ``planner_commits`` for every planner in it: running
-    the bars of one planner keeps the others' rows."""
+    the bars of one planner keeps the others' rows, as long as each is still a preset of
+    :mod:`go1study.planner` with the config its rows ran (a renamed or changed preset's are dropped)."""
     from go1study.experiments.results import read_results_record, results_path
 
     record = read_results_record("mpc_reliability") or {}
     old = {**record.get("extra", {}), "git_commit": record.get("git_commit")}
-    return _merge_rows(results_path("mpc_reliability"), new, ["planner", "condition", "seed"]), \
-        _planner_meta(planners, old)
+    table = _merge_rows(results_path("mpc_reliability"), new, ["planner", "condition", "seed"])
+    meta = _planner_meta(planners, old)
+    stale = sorted(set(table["planner"]) - set(planners)
+                   - {n for n, c in meta["planners"].items() if _is_preset_config(n, c)})
+    for n in stale:
+        print(f"mpc_reliability: dropped the rows of {n!r}, no longer a planner preset with the config they ran")
+        meta["planners"].pop(n, None)
+        meta["planner_commits"].pop(n, None)
+    return table[~table["planner"].isin(stale)].reset_index(drop=True), meta
+
+
+def _is_preset_config(name: str, stored: dict) -> bool:
+    """Whether preset ``name`` is still ``stored`` (a field the stored config lacks, added since, at its
+    default now; the thread count aside, which changes no outcome)."""
+    if name not in plannerlib.PRESETS:
+        return False
+    now = json.loads(json.dumps(config_to_dict(plannerlib.PRESETS[name]()), default=str))
+
+    def overlay(base, top):
+        if isinstance(base, dict) and isinstance(top, dict):
+            return {k: overlay(base.get(k), top[k]) if k in top else v for k, v in base.items()} | \
+                {k: v for k, v in top.items() if k not in base}
+        return top
+
+    return {**now, "nthread": None} == {**overlay(now, stored), "nthread": None}
 
 
 def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFrame:

@@ -268,17 +268,32 @@ def test_the_responsive_preset_is_the_curves_two_round_planner_and_differs_from_
     assert weights[1] == {**weights[0], "velocity": 3 * weights[0]["velocity"]}
 
 
-def test_the_bars_of_one_planner_keep_the_other_planners_rows_and_configs(tmp_path, monkeypatch):
+def test_the_bars_of_one_planner_keep_the_rows_of_the_other_presets_that_still_ran_them(tmp_path, monkeypatch):
     from go1study.experiments import results
+    from go1study.io import config_to_dict
 
     monkeypatch.setattr(results, "results_dir", lambda: tmp_path)
-    old = pd.concat([_table(1, 0).assign(planner="a"), _table(2, 0).assign(planner="b")])
-    results.write_results("mpc_reliability", old, extra={"planners": {"a": {"n": 1}, "b": {"n": 2}}})
-    merged, extra = report.merge_bars_rows(_table(0, 3).assign(planner="b"), {"b": TINY})
-    assert len(merged) == len(old)
-    assert merged.groupby("planner")["failed"].sum().to_dict() == {"a": 1, "b": 3}
-    assert extra["planners"]["a"] == {"n": 1} and extra["planners"]["b"]["n_samples"] == TINY.n_samples
-    assert set(extra["planner_commits"]) == {"a", "b"}
+    study, tuned = config_to_dict(planner.study()), config_to_dict(planner.tuned())
+    old = pd.concat([_table(1, 0).assign(planner="study"), _table(2, 0).assign(planner="paper"),
+                     _table(3, 0).assign(planner="gone"), _table(0, 0).assign(planner="tuned")])
+    # "paper" ran another config than the preset's today, and "gone" is no preset: their rows go.
+    results.write_results("mpc_reliability", old, extra={"planners": {"study": study, "paper": tuned, "gone": tuned,
+                                                                      "tuned": tuned}})
+    merged, extra = report.merge_bars_rows(_table(0, 3).assign(planner="tuned"), {"tuned": TINY})
+    assert merged.groupby("planner")["failed"].sum().to_dict() == {"study": 1, "tuned": 3}
+    assert len(merged) == len(old) // 2
+    assert extra["planners"]["study"] == study and extra["planners"]["tuned"]["n_samples"] == TINY.n_samples
+    assert set(extra["planners"]) == set(extra["planner_commits"]) == {"study", "tuned"}
+
+
+def test_a_stored_config_that_lacks_a_field_added_since_is_still_its_preset():
+    from go1study.io import config_to_dict
+
+    stored = json.loads(json.dumps(config_to_dict(planner.study()), default=str))
+    del stored["cost"]["params"]["duty_factor"]
+    assert report._is_preset_config("study", {**stored, "nthread": 1})
+    assert not report._is_preset_config("study", {**stored, "n_samples": 31})
+    assert not report._is_preset_config("nope", stored)
 
 
 def test_cached_only_bars_with_trials_missing_write_no_table(tmp_path, monkeypatch, capsys):

@@ -190,6 +190,31 @@ def _policy_note(results_dir: Path) -> str:
     return note
 
 
+def _planner_note(results_dir: Path) -> str:
+    """Which planner the MPC rows are, and whether it is the study's (:func:`go1study.planner.study`)."""
+    import json
+
+    from go1study import planner as plannerlib
+    from go1study.reliability_report import planner_named, same_config
+
+    stored = []
+    for meta in sorted(Path(results_dir).glob("*.meta.json")):
+        try:
+            controllers = json.loads(meta.read_text()).get("controllers") or []
+        except (OSError, ValueError):
+            continue
+        stored += [c["planner"] for c in controllers if isinstance(c, dict) and c.get("kind") == "mpc"
+                   and isinstance(c.get("planner"), dict) and c["planner"]]
+    if not stored:
+        return ""
+    names = sorted({planner_named(c) or "a planner no longer defined (its config is in the tables' records)"
+                    for c in stored})
+    note = "Its MPC rows are " + ", ".join(names) + "."
+    if not all(same_config(plannerlib.study(), c) for c in stored):
+        note += " The study's MPC is now `planner.study()`: the next full run (`make study`) measures it instead."
+    return note
+
+
 def results_section(claims: pd.DataFrame, *, results_dir: Path = paths.RESULTS_DIR,
                     figure: str = "data/figures/headline.png") -> str:
     """The README's "Results at a glance" section, markers included, rendered from ``claims``."""
@@ -207,7 +232,8 @@ def results_section(claims: pd.DataFrame, *, results_dir: Path = paths.RESULTS_D
         textwrap.fill(f"The paper's claims beside ours, from {source}"
                       + (f" ({provenance})" if (provenance := _provenance(results_dir)) else "")
                       + "; `make book` shows them with every notebook. " + verdict_summary(claims)
-                      + (f" {note}" if (note := _policy_note(results_dir)) else ""), width=100),
+                      + (f" {note}" if (note := _policy_note(results_dir)) else "")
+                      + (f" {note}" if (note := _planner_note(results_dir)) else ""), width=100),
         "",
         markdown_table(claims[glance_columns(claims)]) if len(claims.columns) else "(the claims table is empty)",
         README_END,

@@ -289,12 +289,10 @@ def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, di
     return table[~table["planner"].isin(stale)].reset_index(drop=True), meta
 
 
-def _is_preset_config(name: str, stored: dict) -> bool:
-    """Whether preset ``name`` is still ``stored`` (a field the stored config lacks, added since, at its
-    default now; the thread count aside, which changes no outcome)."""
-    if name not in plannerlib.PRESETS:
-        return False
-    now = json.loads(json.dumps(config_to_dict(plannerlib.PRESETS[name]()), default=str))
+def same_config(planner_cfg: plannerlib.PlannerConfig, stored: dict) -> bool:
+    """Whether ``stored`` (a config as a results record holds it) is ``planner_cfg``: a field the
+    stored config lacks, added since, at its default now; the thread count aside (it changes no outcome)."""
+    now = json.loads(json.dumps(config_to_dict(planner_cfg), default=str))
 
     def overlay(base, top):
         if isinstance(base, dict) and isinstance(top, dict):
@@ -303,6 +301,20 @@ def _is_preset_config(name: str, stored: dict) -> bool:
         return top
 
     return {**now, "nthread": None} == {**overlay(now, stored), "nthread": None}
+
+
+def _is_preset_config(name: str, stored: dict) -> bool:
+    return name in plannerlib.PRESETS and same_config(plannerlib.PRESETS[name](), stored)
+
+
+def planner_named(stored: dict) -> str | None:
+    """The name of the planner ``stored`` is: ```planner.NAME()``` for a preset, else ```NAME``` of
+    the compute curve; None when it is neither (its config is in the record)."""
+    for name, make in plannerlib.PRESETS.items():
+        if same_config(make(), stored):
+            return f"`planner.{name}()`"
+    return next((f"`{name}` of the compute curve" for name, cfg in curve_planners().items()
+                 if same_config(cfg, stored)), None)
 
 
 def merge_curve_rows(new: pd.DataFrame, path: Path | None = None) -> pd.DataFrame:

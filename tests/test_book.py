@@ -287,3 +287,22 @@ def test_a_notebook_that_ends_with_a_solution_cell_folds_it():
     assert book.is_solution(jinja2.Undefined()) is False
     assert book.is_solution(None) is False
     assert book.is_solution(nbformat.v4.new_code_cell("x", metadata={"tags": ["solution"]})) is True
+
+
+def test_results_section_names_the_planner_its_tables_ran_and_says_when_it_is_not_the_studys(tmp_path):
+    import json
+
+    from go1study import planner
+    from go1study.io import config_to_dict
+
+    def record(cfg):
+        (tmp_path / "push_x.meta.json").write_text(json.dumps(
+            {"controllers": [{"kind": "mpc", "planner": config_to_dict(cfg)}, {"kind": "ppo", "planner": None}]},
+            default=str))
+
+    record(planner.tuned())
+    flat = " ".join(book.results_section(pd.DataFrame({"claim": ["1"]}), results_dir=tmp_path).split())
+    assert "Its MPC rows are `planner.tuned()`." in flat and "The study's MPC is now `planner.study()`" in flat
+    record(planner.study())
+    flat = " ".join(book.results_section(pd.DataFrame({"claim": ["1"]}), results_dir=tmp_path).split())
+    assert "Its MPC rows are `planner.study()`." in flat and "MPC is now" not in flat

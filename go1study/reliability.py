@@ -236,9 +236,9 @@ COLUMNS = ("planner", "condition", "seed", "duration_s", "failed", "failure_time
 #: Preset builders are left out: they only make configs, and the config is part of the key.
 _TRIAL_SOURCES = {
     "planner/splines.py": ("-", set()),
-    "planner/config.py": ("-", {"paper", "tuned", "refined", "fast", "study", "responsive", "with_refinement",
+    "planner/config.py": ("-", {"paper", "tuned", "refined", "fast", "oneround", "study", "with_refinement",
                                  "PRESETS", "CALF_CLEARANCE_WEIGHT", "VELOCITY_INTEGRAL_GAIN",
-                                 "RESPONSIVE_VELOCITY_WEIGHT"}),
+                                 "STUDY_VELOCITY_WEIGHT"}),
     "planner/sampler.py": ("-", set()),
     "planner/controller.py": ("-", set()),
     "costs.py": ("-", {"paper_task", "walking", "COSTS"}),

@@ -271,22 +271,39 @@ def _planner_meta(planners: dict, old: dict) -> dict:
 
 def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, dict]:
     """The committed evaluation table (``mpc_reliability``) with the trials of ``new`` replaced by
-    its rows, and the meta's ``planners`` and ``planner_commits`` for every planner in it: running
-    the bars of one planner keeps the others' rows, as long as each is still a preset of
-    :mod:`go1study.planner` with the config its rows ran (a renamed or changed preset's are dropped)."""
-    from go1study.experiments.results import read_results_record, results_path
+    its rows, and the meta's ``planners`` and ``planner_commits`` for every planner in it.
 
-    record = read_results_record("mpc_reliability") or {}
-    old = {**record.get("extra", {}), "git_commit": record.get("git_commit")}
-    table = _merge_rows(results_path("mpc_reliability"), new, ["planner", "condition", "seed"])
-    meta = _planner_meta(planners, old)
-    stale = sorted(set(table["planner"]) - set(planners)
-                   - {n for n, c in meta["planners"].items() if _is_preset_config(n, c)})
-    for n in stale:
-        print(f"mpc_reliability: dropped the rows of {n!r}, no longer a planner preset with the config they ran")
-        meta["planners"].pop(n, None)
-        meta["planner_commits"].pop(n, None)
-    return table[~table["planner"].isin(stale)].reset_index(drop=True), meta
+    Running the bars of one planner keeps the others' rows. Each planner's committed rows stay
+    under its name while its config there is still that name's (the run's, or the preset's); rows
+    whose config is now another preset's move to that name (a renamed preset keeps its trials),
+    and the rest are dropped."""
+    from go1study.experiments.results import git_state, read_results_record, results_path
+
+    record, path = read_results_record("mpc_reliability") or {}, results_path("mpc_reliability")
+    old = pd.read_csv(path) if path.is_file() else new.iloc[:0]
+    configs = dict(record.get("extra", {}).get("planners", {}))
+    commits = dict(record.get("extra", {}).get("planner_commits") or {n: record.get("git_commit") for n in configs})
+    renamed = {}
+    for name, stored in list(configs.items()):
+        now = planners.get(name) or (plannerlib.PRESETS[name]() if name in plannerlib.PRESETS else None)
+        if now is not None and same_config(now, stored):
+            continue
+        configs.pop(name)
+        commit = commits.pop(name, None)
+        moved = next((n for n, make in plannerlib.PRESETS.items()
+                      if n not in configs and n not in planners and n != name and same_config(make(), stored)), None)
+        print(f"mpc_reliability: the rows of {name!r} " + (f"are now {moved!r}, the preset with their config"
+                                                           if moved else "are dropped: no preset has their config"))
+        if moved:
+            renamed[name] = moved
+            configs[moved], commits[moved] = stored, commit
+    old = old.assign(planner=old["planner"].map(lambda n: renamed.get(n, n)))
+    old = old[old["planner"].isin(set(configs) | set(planners))]
+    key = ["planner", "condition", "seed"]
+    replaced = old.set_index(key).index.isin(new.set_index(key).index)
+    configs.update({n: config_to_dict(c) for n, c in planners.items()})
+    commits.update({n: git_state().get("git_commit") for n in planners})
+    return pd.concat([old[~replaced], new], ignore_index=True), {"planners": configs, "planner_commits": commits}
 
 
 def same_config(planner_cfg: plannerlib.PlannerConfig, stored: dict) -> bool:
@@ -301,10 +318,6 @@ def same_config(planner_cfg: plannerlib.PlannerConfig, stored: dict) -> bool:
         return top
 
     return {**now, "nthread": None} == {**overlay(now, stored), "nthread": None}
-
-
-def _is_preset_config(name: str, stored: dict) -> bool:
-    return name in plannerlib.PRESETS and same_config(plannerlib.PRESETS[name](), stored)
 
 
 def planner_named(stored: dict) -> str | None:

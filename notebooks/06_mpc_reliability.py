@@ -364,53 +364,77 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 # %% [markdown]
 # ## The study's MPC on the evaluation seeds
 #
-# `planner.study()` (`tuned_fp20_cc_cold_vi` of the curve) is the preset the study's comparison notebooks
-# use. Its bars are measured on
-# the evaluation seeds 100–109, which no tuning run saw: 60 s walks on flat ground, the paper's
-# four 150 N × 0.2 s pushes (push time from the seed, 3 s watched after), and 20 s walks on
-# slippery and on uneven ground (each uneven trial on a heightfield drawn from its own seed).
+# `planner.study()` (`_v3_e10_it2` of the curve: two rounds of predictive sampling per replan) is
+# the preset the study's comparison notebooks use; `planner.oneround()` (`_cc_cold_vi`, one round)
+# was the study's before it. Both are measured on the evaluation seeds 100–109, which no tuning
+# run saw: 60 s walks on flat ground, the paper's four 150 N × 0.2 s pushes (push time from the
+# seed, 3 s watched after), and 20 s walks on slippery and on uneven ground (each uneven trial on
+# a heightfield drawn from its own seed).
 
 # %%
+EVAL_PLANNERS = {"study": planner.study(), "oneround": planner.oneround()}
 if RERUN:
-    study_trials = reliability.sweep({"study": planner.study()}, reliability.CONDITIONS, EVAL_SEEDS, cfg=TRIALS)
+    eval_trials = reliability.sweep(EVAL_PLANNERS, reliability.CONDITIONS, EVAL_SEEDS, cfg=TRIALS)
 else:
-    study_trials = experiments.read_results("mpc_reliability")
-seeds.check_evaluation_seeds(study_trials, name="mpc_reliability")
-report.falls_by_condition(study_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
-                                              "realtime_factor"]]
+    eval_trials = experiments.read_results("mpc_reliability")
+seeds.check_evaluation_seeds(eval_trials, name="mpc_reliability")
+report.falls_by_condition(eval_trials)[["planner", "condition", "falls_k_of_n", "causes", "mean_vx_mps",
+                                        "realtime_factor"]]
 
 # %%
-report.bars(study_trials, "study", TRIALS)
+pd.concat([report.bars(eval_trials, name, TRIALS).assign(planner=name) for name in EVAL_PLANNERS
+           if name in set(eval_trials["planner"])], ignore_index=True)
 
 # %% [markdown]
-# What the bars say, read from the two tables above: none of the 10 walks of 60 s fell, and each
-# walked at 0.485–0.499 m/s after its first 2 s: the walking bar is met. 4 of the 40 pushes fell, where the
-# bar allows 1 (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk
-# on the ground within 0.4 s of the push's end, two of them after the legs had touched). Of the 36
-# pushes it held, vx was back within 0.1 m/s of the command in time in 4: most came back after
-# 2.3–2.9 s and 10 not within the 3 s watched, so the 2 s recovery bar is missed by far. On
-# slippery ground and on the evaluation heightfields no walk fell (0 of 10 each).
+# The two planners' pushes side by side, each count with Fisher's exact test (`stats.fisher_falls`,
+# the difference of the shares with Newcombe's interval): pushes that fell, and pushes whose vx was
+# not back within 0.1 m/s of the command within 2 s (a fall counts as not back):
+
+# %%
+def _not_back(trials, name):
+    p = trials[(trials["planner"] == name) & trials["condition"].isin(reliability.PUSH_CONDITIONS)]
+    return int((~p["met_push_bar"].fillna(False).astype(bool)).sum()), len(p)
+
+
+if {"study", "oneround"} <= set(eval_trials["planner"]):
+    print(pd.DataFrame([{"count": what, "a": "study", "b": "oneround", **dataclasses.asdict(stats.fisher_falls(
+        *count(eval_trials, "study"), *count(eval_trials, "oneround")))}
+        for what, count in (("fell", report.push_falls), ("not back within 2 s", _not_back))])[
+        ["count", "a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(4)
+        .to_string(index=False))
+
+# %% [markdown]
+# What the bars say, read from the tables above. `planner.study()` meets every bar on the
+# evaluation seeds: none of its 10 walks of 60 s fell, each walked at 0.498–0.501 m/s after its
+# first 2 s; none of its 40 pushes fell, and vx was back within 0.1 m/s of the command within 2 s
+# in 39 of them (the bar asks for 38). On slippery ground and on the evaluation heightfields no
+# walk fell. The one-round planner walked as well (0.485–0.499 m/s) and fell in 4 of the 40
+# pushes (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk on the
+# ground within 0.4 s of the push's end); of the 36 it held, vx was back in time in 4. The second
+# round per replan costs twice the rollouts: about 0.17 of real time per one-thread worker against
+# about 0.4 (the `realtime_factor` column), which is the price of the study's MPC.
 
 # %% [markdown]
 # ### Tuning seeds against evaluation seeds
 #
-# The same planner's pushes on the tuning seeds of the compute curve (`_cc_cold_vi` of the curve:
+# The one-round planner's pushes on the tuning seeds of the compute curve (`_cc_cold_vi`:
 # the four directions on seeds 1–40, the lateral ones on seeds 1–99) against these, falls as k of
 # n with Fisher's exact test (`stats.fisher_falls`), all four directions and the lateral pushes
 # alone, then the lateral falls per stretch of 20 seeds with Wilson intervals:
 
 # %%
 LATERAL = ("push_+y", "push_-y")
-CURVE_STUDY = report.PUSH_FEET_PLANNER  # the study's planner, by its name on the compute curve
+CURVE_STUDY = report.PUSH_FEET_PLANNER  # planner.oneround(), by its name on the compute curve
 push_gap = pd.DataFrame([
     {"pushes": name, "a": "evaluation seeds", "b": "tuning seeds", **dataclasses.asdict(stats.fisher_falls(
-        *report.push_falls(study_trials, "study", conds), *report.push_falls(curve_trials, CURVE_STUDY, conds)))}
+        *report.push_falls(eval_trials, "oneround", conds), *report.push_falls(curve_trials, CURVE_STUDY, conds)))}
     for name, conds in (("all four", reliability.PUSH_CONDITIONS), ("lateral", LATERAL))])
 push_gap[["pushes", "a", "b", "test_name", "diff", "ci_low", "ci_high", "p_value", "n_a", "n_b", "note"]].round(3)
 
 # %%
-both = pd.concat([curve_trials[curve_trials["planner"] == CURVE_STUDY].assign(planner="study"), study_trials])
-report.falls_by_seed_stretch(both, "study", LATERAL).round(3)
+both = pd.concat([curve_trials[curve_trials["planner"] == CURVE_STUDY].assign(planner="oneround"),
+                  eval_trials[eval_trials["planner"] == "oneround"]])
+report.falls_by_seed_stretch(both, "oneround", LATERAL).round(3)
 
 # %% [markdown]
 # Where a push meets the walk matters. `python -m go1study.reliability feet` walked the same
@@ -421,14 +445,14 @@ report.falls_by_seed_stretch(both, "study", LATERAL).round(3)
 
 # %%
 if RERUN:
-    push_feet = report.feet_at_push(planner.study(), sorted(set(study_trials["seed"])), TRIALS).assign(
+    push_feet = report.feet_at_push(planner.oneround(), sorted(set(eval_trials["seed"])), TRIALS).assign(
         planner=CURVE_STUDY)
 else:
     push_feet = pd.read_csv(report.PUSH_FEET_TABLE)
 study_feet = push_feet[push_feet["planner"] == CURVE_STUDY]
-by_feet = report.falls_by_feet_down(both, study_feet, "study", LATERAL)
+by_feet = report.falls_by_feet_down(both, study_feet, "oneround", LATERAL)
 print(by_feet.round(3).to_string(index=False))
-lateral = report.pushes_with_feet(both, study_feet, "study", LATERAL)
+lateral = report.pushes_with_feet(both, study_feet, "oneround", LATERAL)
 few = lateral["feet_down"] <= 1
 feet_gap = stats.fisher_falls(int(lateral[few]["failed"].sum()), int(few.sum()),
                               int(lateral[~few]["failed"].sum()), int((~few).sum()))
@@ -482,16 +506,18 @@ else:
 #
 # The recovery bar asks that vx, smoothed over 0.2 s, be back within 0.1 m/s of the command 2 s
 # after the push and stay there. A walk that leaves that band with no push at all cannot meet it.
-# Here the study's MPC, its variant with the velocity term weighed 5 times (`_v5` of the curve), and
-# the study's RL (policy 0) walk the same unpushed flat walk on a tuning seed: the smoothed vx
+# Here the one-round planner (`planner.oneround()`), its variant with the velocity term weighed 5
+# times (`_v5` of the curve), the study's MPC (two rounds) and the study's RL (policy 0) walk the
+# same unpushed flat walk on a tuning seed: the smoothed vx
 # against the band, its spread, the share of the time inside the band and the share of the raw
 # speed's variance below the trot's cadence (`report.speed_steadiness`).
 
 # %%
 steady_scenario = dataclasses.replace(reliability.scenario("flat_60s", STEADY_SEED, TRIALS), duration_s=STEADY_S)
-study_cfg = planner.study()
-study_v5 = dataclasses.replace(study_cfg, cost=study_cfg.cost.with_weight("velocity", 5.0))
-steady_specs = [experiments.mpc(study_cfg, "MPC"), experiments.mpc(study_v5, "MPC, velocity x5"),
+one_cfg = planner.oneround()
+one_v5 = dataclasses.replace(one_cfg, cost=one_cfg.cost.with_weight("velocity", 5.0))
+steady_specs = [experiments.mpc(one_cfg, "MPC, one round"), experiments.mpc(one_v5, "MPC, one round, velocity x5"),
+                experiments.mpc(planner.study(), "MPC (study: two rounds)"),
                 experiments.ppo(experiments.policy_folder("tuned", 0), "RL (tuned)")]
 steady_runs = experiments.run_many([(spec, steady_scenario) for spec in steady_specs], progress=True,
                                    desc="steady walks")
@@ -532,7 +558,8 @@ plt.show()
 # 2. Give `planner.paper()` ten rounds per replan (`dataclasses.replace(planner.paper(),
 #    iterations=10)`), the middle of MuJoCo MPC's range: predict whether the authors' cost, which
 #    has no gait term, walks for 60 s.
-# 3. Halve the study planner's candidates and double its rounds (the same rollouts per second):
+# 3. Halve the one-round planner's candidates (`planner.oneround()`) and double its rounds (the
+#    same rollouts per second):
 #    predict which of the two spends its compute better, then run one 60 s walk of each with
 #    `reliability.sweep`.
 
@@ -564,7 +591,7 @@ reliability.sweep({"paper, 10 rounds": ten}, ("flat_60s",), CURVE_SEEDS[:1], cfg
     ["planner", "seed", "failed", "failure_time_s", "fall_cause", "realtime_factor"]]
 
 # %% tags=["solution"]
-base = planner.study()
+base = planner.oneround()
 short = dataclasses.replace(TRIALS, walk_s=min(TRIALS.walk_s, 20.0))
 split = {"32 x 1 round": base, "16 x 2 rounds": dataclasses.replace(base, n_samples=16, iterations=2)}
 reliability.sweep(split, ("flat_60s",), CURVE_SEEDS[:1], cfg=short)[

@@ -256,34 +256,39 @@ def test_the_feet_table_merges_each_planners_walks(tmp_path):
     assert set(meta["planners"]) == {"a", "b"} and meta["rows"] == 3
 
 
-def test_the_responsive_preset_is_the_curves_two_round_planner_and_differs_from_the_study_only_as_named():
-    responsive, study = planner.responsive(), planner.study()
-    assert responsive == report.curve_planners()["tuned_fp20_cc_cold_vi_v3_e10_it2"]
-    assert planner.PRESETS["responsive"]() == responsive
-    changed = {f.name for f in dataclasses.fields(study) if getattr(study, f.name) != getattr(responsive, f.name)}
+def test_the_study_planner_is_the_curves_two_round_planner_and_differs_from_oneround_only_as_named():
+    study, oneround = planner.study(), planner.oneround()
+    curve = report.curve_planners()
+    assert study == curve["tuned_fp20_cc_cold_vi_v3_e10_it2"] and oneround == curve["tuned_fp20_cc_cold_vi"]
+    assert planner.PRESETS["study"]() == study and planner.PRESETS["oneround"]() == oneround
+    changed = {f.name for f in dataclasses.fields(study) if getattr(study, f.name) != getattr(oneround, f.name)}
     assert changed == {"exploration", "iterations", "cost"}
-    assert (responsive.iterations, responsive.exploration) == (2, 0.1)
-    assert responsive.rollouts_per_replan == 2 * study.rollouts_per_replan
-    weights = [{t.residual: t.weight for t in c.cost.terms} for c in (study, responsive)]
+    assert (study.iterations, study.exploration) == (2, 0.1)
+    assert study.rollouts_per_replan == 2 * oneround.rollouts_per_replan
+    weights = [{t.residual: t.weight for t in c.cost.terms} for c in (oneround, study)]
     assert weights[1] == {**weights[0], "velocity": 3 * weights[0]["velocity"]}
 
 
-def test_the_bars_of_one_planner_keep_the_rows_of_the_other_presets_that_still_ran_them(tmp_path, monkeypatch):
+def test_the_bars_of_one_planner_keep_the_other_presets_rows_and_move_a_renamed_presets(tmp_path, monkeypatch):
     from go1study.experiments import results
     from go1study.io import config_to_dict
 
     monkeypatch.setattr(results, "results_dir", lambda: tmp_path)
-    study, tuned = config_to_dict(planner.study()), config_to_dict(planner.tuned())
+    tuned, one = config_to_dict(planner.tuned()), config_to_dict(planner.oneround())
     old = pd.concat([_table(1, 0).assign(planner="study"), _table(2, 0).assign(planner="paper"),
                      _table(3, 0).assign(planner="gone"), _table(0, 0).assign(planner="tuned")])
-    # "paper" ran another config than the preset's today, and "gone" is no preset: their rows go.
-    results.write_results("mpc_reliability", old, extra={"planners": {"study": study, "paper": tuned, "gone": tuned,
+    # "study" ran what is oneround() now: its rows move there. "paper" ran another config than the
+    # preset's today and "gone" is no preset: their rows go. "tuned" is rerun.
+    results.write_results("mpc_reliability", old, extra={"planners": {"study": one, "paper": tuned, "gone": tuned,
                                                                       "tuned": tuned}})
-    merged, extra = report.merge_bars_rows(_table(0, 3).assign(planner="tuned"), {"tuned": TINY})
-    assert merged.groupby("planner")["failed"].sum().to_dict() == {"study": 1, "tuned": 3}
-    assert len(merged) == len(old) // 2
-    assert extra["planners"]["study"] == study and extra["planners"]["tuned"]["n_samples"] == TINY.n_samples
-    assert set(extra["planners"]) == set(extra["planner_commits"]) == {"study", "tuned"}
+    merged, extra = report.merge_bars_rows(pd.concat([_table(0, 3).assign(planner="tuned"),
+                                                      _table(0, 2).assign(planner="study")]),
+                                           {"tuned": TINY, "study": planner.study()})
+    assert merged.groupby("planner")["failed"].sum().to_dict() == {"oneround": 1, "study": 2, "tuned": 3}
+    assert len(merged) == 3 * len(old) // 4
+    assert extra["planners"]["oneround"] == one and extra["planners"]["tuned"]["n_samples"] == TINY.n_samples
+    assert extra["planners"]["study"] == config_to_dict(planner.study())
+    assert set(extra["planners"]) == set(extra["planner_commits"]) == {"oneround", "study", "tuned"}
 
 
 def test_a_stored_config_that_lacks_a_field_added_since_is_still_its_preset():
@@ -291,9 +296,11 @@ def test_a_stored_config_that_lacks_a_field_added_since_is_still_its_preset():
 
     stored = json.loads(json.dumps(config_to_dict(planner.study()), default=str))
     del stored["cost"]["params"]["duty_factor"]
-    assert report._is_preset_config("study", {**stored, "nthread": 1})
-    assert not report._is_preset_config("study", {**stored, "n_samples": 31})
-    assert not report._is_preset_config("nope", stored)
+    assert report.same_config(planner.study(), {**stored, "nthread": 1})
+    assert not report.same_config(planner.study(), {**stored, "n_samples": 31})
+    assert report.planner_named(stored) == "`planner.study()`"
+    assert report.planner_named(config_to_dict(report.curve_planners()["tuned_fp20"])) == \
+        "`tuned_fp20` of the compute curve"
 
 
 def test_cached_only_bars_with_trials_missing_write_no_table(tmp_path, monkeypatch, capsys):

@@ -24,11 +24,11 @@ elite candidates with a shrinking spread. Plain predictive sampling
 (``refine_iterations = 0``) is the paper's method and the default.
 """
 
-from go1study.planner.config import (PRESETS, PlannerConfig, fast, paper, refined, responsive, study, tuned,
+from go1study.planner.config import (PRESETS, PlannerConfig, fast, oneround, paper, refined, study, tuned,
                                      with_refinement)
 from go1study.planner.controller import MPCController, PlanRecorder
 from go1study.planner.sampler import PredictiveSampler
 from go1study.planner.splines import INTERPOLATIONS, interpolate, interpolation_matrix
 
 __all__ = ["INTERPOLATIONS", "MPCController", "PRESETS", "PlanRecorder", "PlannerConfig", "PredictiveSampler",
-           "fast", "interpolate", "interpolation_matrix", "paper", "refined", "responsive", "study", "tuned", "with_refinement"]
+           "fast", "interpolate", "interpolation_matrix", "oneround", "paper", "refined", "study", "tuned", "with_refinement"]

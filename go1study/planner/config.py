@@ -214,9 +214,9 @@ def fast() -> PlannerConfig:
     return dataclasses.replace(tuned(), n_samples=8, horizon_s=0.2)
 
 
-def study() -> PlannerConfig:
-    """The study's MPC, used by every comparison notebook: :func:`tuned` with two cost terms more,
-    integral action on the speed and a cold-started planning solver.
+def oneround() -> PlannerConfig:
+    """The study's MPC before :func:`study`: :func:`tuned` with two cost terms more, integral action
+    on the speed and a cold-started planning solver, one round of predictive sampling per replan.
 
     * ``foot_placement`` (weight 20, free within 6 cm of the home offset: a trot's stride) keeps
       the feet under the hips; the falls of :func:`tuned` came with trailing legs and legs
@@ -229,39 +229,40 @@ def study() -> PlannerConfig:
     * ``planning_warmstart=False``: the same physics to the solver's tolerance in fewer solver
       iterations, so each replan is cheaper.
 
-    Plain predictive sampling, one round per replan; chosen in ``notebooks/06_mpc_reliability.py``
-    from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
+    It walks and holds most pushes, but after a push its speed came back to the command within 2 s
+    in few of them (``data/results/mpc_reliability.csv``)."""
     cost = costlib.walking().with_weight("foot_placement", 20.0).with_weight("calf_clearance", CALF_CLEARANCE_WEIGHT)
     return dataclasses.replace(tuned(), cost=cost, planning_warmstart=False,
                                velocity_integral_gain=VELOCITY_INTEGRAL_GAIN)
 
 
-def responsive() -> PlannerConfig:
-    """:func:`study` with two rounds of predictive sampling per replan, the speed term weighed 3
-    times and exploration 0.1: the setting of the compute curve that came back to the command
-    after the tuning seeds' pushes.
+def study() -> PlannerConfig:
+    """The study's MPC, used by every comparison notebook: :func:`oneround` with two rounds of
+    predictive sampling per replan, the speed term weighed 3 times and exploration 0.1.
 
-    At one round per replan a heavier speed term returns the walk to the command sooner but falls
-    more; the second round (each resampling around the first round's winner, which stays a
-    candidate) pays for it with twice the rollouts. Still plain predictive sampling. Chosen in
-    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv`` (tuning seeds)."""
-    base = study()
+    At one round per replan a heavier speed term returns the walk to the command sooner after a
+    push but falls more; the second round (each resampling around the first round's winner, which
+    stays a candidate) pays for it with twice the rollouts. Still plain predictive sampling: the
+    rounds emulate MuJoCo MPC planning several times between two physics steps. Chosen in
+    ``notebooks/06_mpc_reliability.py`` from ``data/ablations/mpc_compute.csv`` (tuning seeds); its
+    bars on the evaluation seeds: ``data/results/mpc_reliability.csv``."""
+    base = oneround()
     return dataclasses.replace(base, exploration=0.1, iterations=2,
-                               cost=base.cost.with_weight("velocity", RESPONSIVE_VELOCITY_WEIGHT))
+                               cost=base.cost.with_weight("velocity", STUDY_VELOCITY_WEIGHT))
 
 
-#: Weight of the speed term in :func:`responsive`: three times :func:`study`'s.
-RESPONSIVE_VELOCITY_WEIGHT = 3.0
+#: Weight of the speed term in :func:`study`: three times :func:`oneround`'s.
+STUDY_VELOCITY_WEIGHT = 3.0
 
 
-#: Weight of ``calf_clearance`` in :func:`study`: three times the knee and shin clearance terms',
+#: Weight of ``calf_clearance`` in :func:`oneround`: three times the knee and shin clearance terms',
 #: which a calf on the ground beside a sunken foot slipped past.
 CALF_CLEARANCE_WEIGHT = 3000.0
 
-#: Gain of :func:`study`'s integral action on the speed (1/s): the offset settles in a few seconds,
+#: Gain of :func:`oneround`'s integral action on the speed (1/s): the offset settles in a few seconds,
 #: well below a stride's frequency.
 VELOCITY_INTEGRAL_GAIN = 1.0
 
 
-PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "study": study,
-           "responsive": responsive}
+PRESETS = {"paper": paper, "tuned": tuned, "refined": refined, "fast": fast, "oneround": oneround,
+           "study": study}

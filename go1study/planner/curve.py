@@ -41,11 +41,11 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it;
     ``_cc_cold_vi`` starts the planning model's solver cold (cheaper rollouts of the same physics)
     and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
-    :func:`go1study.planner.study`; ``_cc`` uses a study cost without those two settings, and
+    :func:`go1study.planner.oneround`; ``_cc`` uses a study cost without those two settings, and
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2`` with two rounds a
-    replan), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
+    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2``, two rounds a replan,
+    is :func:`go1study.planner.study`), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
     speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s
     off the goal, 3 times it at 0.5 m/s: a faster return after a push without a harder pull on the
     walk's small errors);
@@ -59,7 +59,7 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
     sw_v3_hd3 = sw.with_weight("velocity", 3.0).with_weight("heading", 3.0)
-    study = plannerlib.study()
+    study = plannerlib.oneround()
     cc = study.cost  # fp20 with calf_clearance
     cc_v3 = cc.with_weight("velocity", 3.0)
     planners = {

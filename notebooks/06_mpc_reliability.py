@@ -4,6 +4,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -330,7 +332,7 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   walked at about 0.45; on tuning seeds 1–40, 1 of its 160 pushes fell. Exploring with 0.1
 #   instead of 0.15 (`_e10`) did as well on seeds 1–6 (no falls), and planning without the joints'
 #   dry friction (`_nofl`, cheaper rollouts) fell in 7 of its 30 trials, 5 of them on seed 6 at the
-#   same instant 3 s in. The study's planner is `_cc_cold_vi`: `planner.study()`. Its bars are below.
+#   same instant 3 s in. `_cc_cold_vi` is `planner.oneround()`, the study's planner at one round.
 # * **A steadier speed costs falls.** After a push `_cc_cold_vi` had vx back within 0.1 m/s of the
 #   command within 2 s (and kept it there) in only 1 of its 24 pushes on seeds 1–6 and 12 of its
 #   160 on seeds 1–40 (`pushes_back` in the fall-rate table): its speed wanders even unpushed (the
@@ -345,8 +347,8 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   push; it brought 2 of 24 back and fell in 3 of its 24 pushes. Compute changes the trade:
 #   `_v3_e10` with two rounds of predictive sampling per replan (`_v3_e10_it2`, twice the rollouts
 #   per second, about 0.2 of real time per one-thread worker) fell in none of its 6 walks and 24
-#   pushes and brought 23 of the 24 back within 2 s. It has not been run on the evaluation seeds
-#   yet, so the study still keeps `_cc_cold_vi`, which fell least at one round (with `_e10`).
+#   pushes and brought 23 of the 24 back within 2 s. It is `planner.study()`, the study's MPC;
+#   its bars on the evaluation seeds are below.
 # * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
 #   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
 #   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;
@@ -410,9 +412,12 @@ if {"study", "oneround"} <= set(eval_trials["planner"]):
 # in 39 of them (the bar asks for 38). On slippery ground and on the evaluation heightfields no
 # walk fell. The one-round planner walked as well (0.485–0.499 m/s) and fell in 4 of the 40
 # pushes (seed 103 along +x, 100 and 108 along +y, 109 along −y; a calf, a hip or the trunk on the
-# ground within 0.4 s of the push's end); of the 36 it held, vx was back in time in 4. The second
-# round per replan costs twice the rollouts: about 0.17 of real time per one-thread worker against
-# about 0.4 (the `realtime_factor` column), which is the price of the study's MPC.
+# ground within 0.4 s of the push's end); of the 36 it held, vx was back in time in 4. Between
+# the two, the recovery is the clear difference (not back within 2 s: 1 of 40 against 36 of 40,
+# Fisher's p ≈ 1e-16); the falls, 0 of 40 against 4 of 40, are not told apart by 40 pushes each
+# (p ≈ 0.12, the difference's interval reaching just past zero). The second round per replan costs
+# twice the rollouts: about 0.17 of real time per one-thread worker against about 0.4 (the
+# `realtime_factor` column), which is the price of the study's MPC.
 
 # %% [markdown]
 # ### Tuning seeds against evaluation seeds
@@ -481,7 +486,7 @@ study_feet.assign(kind=np.where(study_feet["seed"] >= seeds.FIRST_EVALUATION_SEE
 # %% [markdown]
 # Does the trot whose feet stand 60 % of the cycle (`_cc_cold_vi_d60` of the curve) put more feet
 # down where the pushes land? The share of its push starts by feet down on the tuning seeds it was
-# walked on, beside the study's planner on the same seeds, and its lateral falls by feet down:
+# walked on, beside the one-round planner on the same seeds, and its lateral falls by feet down:
 
 # %%
 D60 = "tuned_fp20_cc_cold_vi_d60"

@@ -489,7 +489,8 @@ def test_bad_iterations_name_the_field(iterations):
 def test_the_outcome_does_not_depend_on_the_thread_count():
     # Planning happens in simulated time and every rollout is independent, so the trial is the
     # same whether one thread or two roll the candidates out.
-    cfg = dataclasses.replace(plannerlib.tuned(), n_samples=8, iterations=2)
+    cfg = dataclasses.replace(plannerlib.study(), n_samples=8)  # the study's planner, two rounds a replan
+    assert cfg.iterations == 2
     sc = runner.Scenario(duration_s=0.3, seed=4)
     frames = []
     for nthread in (1, 2):

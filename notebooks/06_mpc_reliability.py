@@ -348,7 +348,12 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   `_v3_e10` with two rounds of predictive sampling per replan (`_v3_e10_it2`, twice the rollouts
 #   per second, about 0.2 of real time per one-thread worker) fell in none of its 6 walks and 24
 #   pushes and brought 23 of the 24 back within 2 s. It is `planner.study()`, the study's MPC;
-#   its bars on the evaluation seeds are below.
+#   its bars on the evaluation seeds are below. The same two rounds at the one-round planner's
+#   compute do not hold: with 16 candidates a round (`_v3_e10_it2_n16`) none of its 30 trials fell
+#   but 18 of its 24 pushes came back within 2 s (median settling 1.1 s against 0.4), and with a
+#   replan every 0.02 s (`_v3_e10_it2_rp2`) 4 of its 24 pushes fell and 12 came back, both at
+#   0.26–0.42 of real time per one-thread worker. The cheapest reliable setting found plans twice
+#   the one-round planner's rollouts.
 # * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
 #   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
 #   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;

@@ -326,7 +326,7 @@ def planner_named(stored: dict) -> str | None:
     for name, make in plannerlib.PRESETS.items():
         if same_config(make(), stored):
             return f"`planner.{name}()`"
-    return next((f"`{name}` of the compute curve" for name, cfg in curve_planners().items()
+    return next((f"`{name}` of the compute curve" for name, cfg in curve_planners(full=True).items()
                  if same_config(cfg, stored)), None)
 
 

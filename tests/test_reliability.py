@@ -258,7 +258,7 @@ def test_the_feet_table_merges_each_planners_walks(tmp_path):
 
 def test_the_study_planner_is_the_curves_two_round_planner_and_differs_from_oneround_only_as_named():
     study, oneround = planner.study(), planner.oneround()
-    curve = report.curve_planners()
+    curve = report.curve_planners(full=True)
     assert study == curve["tuned_fp20_cc_cold_vi_v3_e10_it2"] and oneround == curve["tuned_fp20_cc_cold_vi"]
     assert planner.PRESETS["study"]() == study and planner.PRESETS["oneround"]() == oneround
     changed = {f.name for f in dataclasses.fields(study) if getattr(study, f.name) != getattr(oneround, f.name)}
@@ -299,7 +299,7 @@ def test_a_stored_config_that_lacks_a_field_added_since_is_still_its_preset():
     assert report.same_config(planner.study(), {**stored, "nthread": 1})
     assert not report.same_config(planner.study(), {**stored, "n_samples": 31})
     assert report.planner_named(stored) == "`planner.study()`"
-    assert report.planner_named(config_to_dict(report.curve_planners()["tuned_fp20"])) == \
+    assert report.planner_named(config_to_dict(report.curve_planners(full=True)["tuned_fp20"])) == \
         "`tuned_fp20` of the compute curve"
 
 

@@ -25,7 +25,7 @@ def _velocity_term(cost, weight: float, norm_param: float, norm: str = "smooth_a
     return dataclasses.replace(cost, terms=terms)
 
 
-def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
+def curve_planners(full: bool = False) -> dict[str, plannerlib.PlannerConfig]:
     """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
     and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
     simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
@@ -105,9 +105,9 @@ def curve_planners() -> dict[str, plannerlib.PlannerConfig]:
         "tuned_allcoll": dataclasses.replace(tuned, feet_only_collisions=False),
         "tuned_exact": dataclasses.replace(tuned, feet_only_collisions=False, planning_cone="elliptic"),
     }
-    if not fastmode.is_fast():
+    if full or not fastmode.is_fast():
         return planners
-    # Fast mode: three of them, each with at most 8 candidates over at most 0.2 s.
+    # Fast mode (unless full): three of them, each with at most 8 candidates over at most 0.2 s.
     return {name: dataclasses.replace(planners[name], n_samples=min(planners[name].n_samples, 8),
                                       horizon_s=min(planners[name].horizon_s, 0.2))
             for name in ("paper", "tuned", "tuned_fp20")}

@@ -548,8 +548,8 @@ ax.legend(loc="lower right")
 plt.show()
 
 # %% [markdown]
-# What the walk shows, read from the table and the plot above: unpushed, the study's MPC keeps its
-# smoothed vx within the band only about 70 % of the time (standard deviation about 0.10 m/s),
+# What the walk shows, read from the table and the plot above: unpushed, the one-round planner keeps
+# its smoothed vx within the band only about 70 % of the time (standard deviation about 0.10 m/s),
 # and most of its raw vx's variance lies below the trot's 2 Hz cadence (`slow_share`): a wander
 # over strides, not the oscillation within one, with now and then a stumble that nearly stops it
 # for a few tenths of a second (the dips to 0.1–0.2 m/s in the plot). The RL policy (`rl.tuned()`,
@@ -558,7 +558,9 @@ plt.show()
 # top of that wander, so the 2 s recovery bar measures the MPC's speed regulation as much as its
 # recovery. Weighing the velocity term 5 times steadies the speed (about 0.04 m/s, inside the band
 # about 99 % of the time), but the compute curve above shows its price: more falls in the long
-# walks and the pushes.
+# walks and the pushes. The study's MPC, two rounds with the velocity term weighed 3 times, keeps
+# the band about 97 % of the walk (about 0.04 m/s), less than half of its variance below the
+# cadence: nearly as steady as that variant, without its falls (the bars above).
 
 # %% [markdown]
 # ## Try it

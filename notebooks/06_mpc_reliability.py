@@ -379,9 +379,10 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 # a heightfield drawn from its own seed).
 
 # %%
-EVAL_PLANNERS = {"study": planner.study(), "oneround": planner.oneround()}
-if FAST:  # the same planners with at most 8 candidates over at most 0.2 s, as the curve's in fast mode
-    EVAL_PLANNERS = {n: dataclasses.replace(c, n_samples=8, horizon_s=0.2) for n, c in EVAL_PLANNERS.items()}
+# Fast mode: the same planners with 8 candidates over 0.2 s, as the curve's.
+EVAL_PLANNERS = {n: dataclasses.replace(c, n_samples=fastmode.pick(c.n_samples, 8),
+                                        horizon_s=fastmode.pick(c.horizon_s, 0.2))
+                 for n, c in {"study": planner.study(), "oneround": planner.oneround()}.items()}
 if RERUN:
     eval_trials = reliability.sweep(EVAL_PLANNERS, reliability.CONDITIONS, EVAL_SEEDS, cfg=TRIALS)
 else:

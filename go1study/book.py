@@ -160,18 +160,23 @@ def _provenance(results_dir: Path) -> str:
 def policies_of(results_dir: Path) -> list[str]:
     """The policy folders (names) whose trials the experiments' tables in ``results_dir`` hold, read
     from their ``.meta.json`` records (``rl_policies``, which holds every shipped recipe, aside)."""
+    names: set[str] = set()
+    for meta, controllers in _recorded_controllers(results_dir):
+        if not meta.name.startswith(("rl_policies.", "claims.")):
+            names |= {Path(c["policy_dir"]).name for c in controllers if c.get("policy_dir")}
+    return sorted(names)
+
+
+def _recorded_controllers(results_dir: Path):
+    """Each ``.meta.json`` record in ``results_dir`` (unreadable ones skipped) with its controllers (dicts)."""
     import json
 
-    names: set[str] = set()
     for meta in sorted(Path(results_dir).glob("*.meta.json")):
-        if meta.name.startswith(("rl_policies.", "claims.")):
-            continue
         try:
             controllers = json.loads(meta.read_text()).get("controllers") or []
         except (OSError, ValueError):
             continue
-        names |= {Path(c["policy_dir"]).name for c in controllers if isinstance(c, dict) and c.get("policy_dir")}
-    return sorted(names)
+        yield meta, [c for c in controllers if isinstance(c, dict)]
 
 
 def _policy_note(results_dir: Path) -> str:
@@ -192,19 +197,11 @@ def _policy_note(results_dir: Path) -> str:
 
 def _planner_note(results_dir: Path) -> str:
     """Which planner the MPC rows are, and whether it is the study's (:func:`go1study.planner.study`)."""
-    import json
-
     from go1study import planner as plannerlib
     from go1study.reliability_report import planner_named, same_config
 
-    stored = []
-    for meta in sorted(Path(results_dir).glob("*.meta.json")):
-        try:
-            controllers = json.loads(meta.read_text()).get("controllers") or []
-        except (OSError, ValueError):
-            continue
-        stored += [c["planner"] for c in controllers if isinstance(c, dict) and c.get("kind") == "mpc"
-                   and isinstance(c.get("planner"), dict) and c["planner"]]
+    stored = [c["planner"] for _, controllers in _recorded_controllers(results_dir) for c in controllers
+              if c.get("kind") == "mpc" and isinstance(c.get("planner"), dict) and c["planner"]]
     if not stored:
         return ""
     names = sorted({planner_named(c) or "a planner no longer defined (its config is in the tables' records)"

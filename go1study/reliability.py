@@ -482,8 +482,9 @@ def main(argv=None) -> None:
         planners = {n: dataclasses.replace(plannerlib.PRESETS[n](), nthread=args.threads) for n in names}
         eval_seeds = seedlib.evaluation_seeds(args.seeds)
         table = sweep(planners, conditions, eval_seeds, cfg=cfg, cached_only=args.cached_only)
-        if len(table) < len(planners) * len(conditions) * len(eval_seeds):
-            print(f"{len(table)} of {len(planners) * len(conditions) * len(eval_seeds)} trials are cached: "
+        expected = len(planners) * len(conditions) * len(eval_seeds)
+        if len(table) < expected:
+            print(f"{len(table)} of {expected} trials are cached: "
                   "the table is not written (run without --cached-only to run the others)")
             return
         table, extra = merge_bars_rows(seedlib.check_evaluation_seeds(table), planners)

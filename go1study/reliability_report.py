@@ -277,7 +277,7 @@ def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, di
     under its name while its config there is still that name's (the run's, or the preset's); rows
     whose config is now another preset's move to that name (a renamed preset keeps its trials),
     and the rest are dropped."""
-    from go1study.experiments.results import git_state, read_results_record, results_path
+    from go1study.experiments.results import read_results_record, results_path
 
     record, path = read_results_record("mpc_reliability") or {}, results_path("mpc_reliability")
     old = pd.read_csv(path) if path.is_file() else new.iloc[:0]
@@ -301,9 +301,8 @@ def merge_bars_rows(new: pd.DataFrame, planners: dict) -> tuple[pd.DataFrame, di
     old = old[old["planner"].isin(set(configs) | set(planners))]
     key = ["planner", "condition", "seed"]
     replaced = old.set_index(key).index.isin(new.set_index(key).index)
-    configs.update({n: config_to_dict(c) for n, c in planners.items()})
-    commits.update({n: git_state().get("git_commit") for n in planners})
-    return pd.concat([old[~replaced], new], ignore_index=True), {"planners": configs, "planner_commits": commits}
+    return pd.concat([old[~replaced], new], ignore_index=True), \
+        _planner_meta(planners, {"planners": configs, "planner_commits": commits})
 
 
 def same_config(planner_cfg: plannerlib.PlannerConfig, stored: dict) -> bool:

@@ -43,3 +43,14 @@ def test_bench_mpc_rtf_names_a_bad_preset_list():
     script = str(paths.REPO_ROOT / "benchmarks" / "bench_mpc_rtf.py")
     out = subprocess.run([sys.executable, script, "--presets", "tuned"], capture_output=True, text=True, timeout=180)
     assert out.returncode == 2 and "--presets must include study" in out.stderr, out.stderr
+
+
+def test_bench_planning_model_checks_the_states_and_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_planning_model.py"),
+                          "--replans", "2", "--preset", "fast", "--threads", "1"],
+                         capture_output=True, text=True, timeout=120, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert "states identical bit for bit" in lines[0], lines
+    full, lean = (int(re.search(rf"{w} model: (\d+) geoms", out.stdout).group(1)) for w in ("full", "lean"))
+    assert lean < full
+    assert re.fullmatch(r"ratio lean/full: \d+\.\d\d", lines[-1]), lines[-1]

@@ -9,6 +9,7 @@ import sys
 
 import mujoco
 import numpy as np
+from mujoco import rollout as mj_rollout
 import pytest
 
 from go1study import costs
@@ -618,3 +619,26 @@ def test_the_study_cost_sees_a_calf_on_the_ground_that_the_clearance_terms_of_wa
     assert walking["knee_clearance"] == 0.0 and walking["shin_clearance"] == 0.0
     study = term_costs(plannerlib.study().cost)
     assert study["calf_clearance"] > 0.0
+
+
+def test_the_lean_planning_model_is_the_same_physics_and_sensors_bit_for_bit(home_state):
+    # The planning model drops the visual meshes and the accelerometer; rollouts must not notice.
+    _, data = home_state
+    s = sampler(dataclasses.replace(TINY, n_samples=3, horizon_s=0.1))
+    try:
+        assert s.model.ngeom < go1.make_model("flat", s.model_cfg).ngeom
+        types = {int(t) for t in s.model.sensor_type}
+        assert int(mujoco.mjtSensor.mjSENS_ACCELEROMETER) not in types
+        s.plan(data)
+        full = go1.make_model("flat", s.model_cfg)
+        assert full.opt.disableflags == s.model.opt.disableflags
+        lean_layout, full_layout = go1.Layout(s.model), go1.Layout(full)
+        states = np.zeros_like(s.state_out)
+        sens = np.zeros((*s.state_out.shape[:2], full.nsensordata))
+        mj_rollout.rollout([full] * s.N, [mujoco.MjData(full)], s.init_state, s.ctrl, state=states, sensordata=sens,
+                        nstep=s.H)
+        np.testing.assert_array_equal(s.state_out, states)
+        for name, sl in lean_layout.sensors.items():
+            np.testing.assert_array_equal(s.sens_out[..., sl], sens[..., full_layout.sensor(name)], err_msg=name)
+    finally:
+        s.close()

@@ -45,7 +45,8 @@ def curve_planners(full: bool = False) -> dict[str, plannerlib.PlannerConfig]:
     ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
     (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
     ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2``, two rounds a replan,
-    is :func:`go1study.planner.study`), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
+    is :func:`go1study.planner.study`; its ``_dt15`` and ``_dt20`` plan with a coarser step of
+    0.015 or 0.02 s over the same horizon), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
     speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s
     off the goal, 3 times it at 0.5 m/s: a faster return after a push without a harder pull on the
     walk's small errors);
@@ -93,6 +94,11 @@ def curve_planners(full: bool = False) -> dict[str, plannerlib.PlannerConfig]:
             study, exploration=0.1, iterations=2, n_samples=16, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10_it2_rp2": dataclasses.replace(
             study, exploration=0.1, iterations=2, replan_period_s=0.02, cost=cc_v3),
+        # The study's planner with a coarser planning step (0.015 or 0.02 s): fewer steps per horizon.
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_dt15": dataclasses.replace(
+            study, exploration=0.1, iterations=2, planning_timestep_s=0.015, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_dt20": dataclasses.replace(
+            study, exploration=0.1, iterations=2, planning_timestep_s=0.02, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(

@@ -19,6 +19,22 @@ if TYPE_CHECKING:
     from go1study.planner.controller import PlanRecorder
 
 
+def planning_model(scene: go1.SceneConfig, model_cfg: go1.ModelConfig) -> mujoco.MjModel:
+    """The scene compiled for rollouts: its dynamics and its costs' sensors, without what a rollout
+    would compute at every step and never read. The visual meshes go (they neither collide nor
+    carry mass: the bodies' inertias are explicit), and so do the accelerometers (no cost reads one,
+    and one makes every step run a post-constraint pass). States and the other sensors are the
+    same bit for bit (``tests/test_planner.py``; timing: ``benchmarks/bench_planner.py``)."""
+    spec = go1.make_spec(scene, model_cfg)
+    for geom in list(spec.geoms):
+        if geom.type == mujoco.mjtGeom.mjGEOM_MESH and geom.contype == 0 and geom.conaffinity == 0:
+            spec.delete(geom)
+    for sensor in list(spec.sensors):
+        if sensor.type == mujoco.mjtSensor.mjSENS_ACCELEROMETER:
+            spec.delete(sensor)
+    return spec.compile()
+
+
 class PredictiveSampler:
     """Plans joint-target splines for the Go1 by predictive sampling.
 
@@ -40,7 +56,7 @@ class PredictiveSampler:
                                              feet_only_collisions=config.feet_only_collisions,
                                              solver_iterations=config.solver_iterations,
                                              friction_cone=config.planning_cone)
-        self.model = go1.make_model(scene, self.model_cfg)
+        self.model = planning_model(scene, self.model_cfg)
         if not config.planning_warmstart:
             self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
         if not config.planning_frictionloss:

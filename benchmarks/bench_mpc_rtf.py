@@ -5,10 +5,10 @@ Runs ``planner.study()`` (the comparison's MPC), ``planner.tuned()``, ``planner.
 150 N push trial of notebook 08, ``--repeats`` times, the presets taking turns so that a change of
 the machine's speed hits them alike. Per preset and trial it prints the median real-time factor
 (simulated seconds per wall second, planning included) with the range of the repeats, the median
-and the longest wall time of a replan, the share of replans that ran a refinement, and the share of
-planning spent in rollouts. The last line is the lower of the study planner's two medians. Run it
-with nothing else on the machine: these are wall-clock numbers, and this machine's speed drifts by
-30-40 % over a day, so compare presets within one run.
+and the longest wall time of a replan, the share of replans that ran more than one round (more
+rounds or a refinement), and the share of planning spent in rollouts. The last line is the lower
+of the study planner's two medians. Run it with nothing else on the machine: these are wall-clock
+numbers, and this machine's speed drifts by 30-40 % over a day, so compare presets within one run.
 
     python benchmarks/bench_mpc_rtf.py [--duration 4] [--threads N] [--presets study,tuned] [--repeats 3] [--push-seed 1]
                                        [--push-direction -y] [--push-start S] [--after-push 2.5]
@@ -73,7 +73,7 @@ def main() -> None:
         fell = f"fell at {traj.failure_time_s:.2f} s" if traj.failed else "no fall"
         print(f"{name}, {trial}: {threads} threads, real-time factor {np.median(rtf):.2f} (median of {len(rtf)}, "
               f"{rtf.min():.2f}-{rtf.max():.2f}), {plan_ms:.1f} ms per replan (longest "
-              f"{max(d['plan_ms_max'] for _, d, _ in done):.1f}), refined {100 * d['refined_fraction']:.0f} % of "
+              f"{max(d['plan_ms_max'] for _, d, _ in done):.1f}), more than one round in {100 * d['extra_fraction']:.0f} % of "
               f"replans, rollout share {d['rollout_fraction']:.2f}, {fell}")
     print(f"study planner real-time factor: {min(study_rtf):.2f}")
 

@@ -352,8 +352,14 @@ pd.DataFrame([{"a": a, "b": b, **dataclasses.asdict(report.compare_walk_falls(cu
 #   compute do not hold: with 16 candidates a round (`_v3_e10_it2_n16`) none of its 30 trials fell
 #   but 18 of its 24 pushes came back within 2 s (median settling 1.1 s against 0.4), and with a
 #   replan every 0.02 s (`_v3_e10_it2_rp2`) 4 of its 24 pushes fell and 12 came back, both at
-#   0.26–0.42 of real time per one-thread worker. The cheapest reliable setting found plans twice
-#   the one-round planner's rollouts.
+#   0.26–0.42 of real time per one-thread worker. A coarser planning step over the same horizon
+#   (`_v3_e10_it2_dt15` and `_dt20`: 0.015 or 0.02 s, two thirds or half the steps per rollout)
+#   costs recovery too: 16 and 9 of their 24 pushes came back within 2 s, and one of each fell.
+#   So does running the second round only on demand (`_od2`: while the first round's best cost is
+#   above twice its running baseline and for 0.5 s after; `_od15h1`: 1.5 times and 1 s, so more
+#   often): 15 and 16 of the 24 came back, one `_od2` push fell. The second round at every replan
+#   is what brings the pushes back, not the extra search once a push has come. The cheapest
+#   reliable setting found plans twice the one-round planner's rollouts.
 # * **Neither remedy of the legs' strikes holds the lateral pushes.** On tuning seeds 41–80, where
 #   `_cc_cold_vi` fell in 6 of its 80 lateral pushes (most with the legs touching), adding
 #   `stance_width` (`_cc_cold_vi_sw`) fell in 5 and Raibert's rule (`_cc_cold_vi_raibert`) in 4;

@@ -27,12 +27,12 @@ def test_bench_mpc_rtf_reports_each_planner():
     assert len(lines) == 4 * 2 + 1, lines  # four presets x (walk, push), then the summary
     for line in lines[:-1]:
         m = re.search(r"real-time factor (\d+\.\d\d) \(median of 2, (\d+\.\d\d)-(\d+\.\d\d)\), \d+\.\d ms per "
-                      r"replan \(longest \d+\.\d\), refined \d+ % of replans", line)
+                      r"replan \(longest \d+\.\d\), more than one round in \d+ % of replans", line)
         assert m, line
         assert float(m.group(2)) <= float(m.group(1)) <= float(m.group(3)), line
-    assert sum(line.startswith("refined,") and "refined 100 % of replans" in line for line in lines) == 2
-    assert sum(line.startswith("tuned,") and "refined 0 % of replans" in line for line in lines) == 2
-    assert sum(line.startswith("study,") for line in lines) == 2
+    assert sum(line.startswith("refined,") and "more than one round in 100 % of replans" in line for line in lines) == 2
+    assert sum(line.startswith("tuned,") and "more than one round in 0 % of replans" in line for line in lines) == 2
+    assert sum(line.startswith("study,") and "more than one round in 100 % of replans" in line for line in lines) == 2
     # The last line is the lower of the study planner's two median real-time factors.
     study = [float(re.search(r"real-time factor (\d+\.\d\d)", line).group(1)) for line in lines if line.startswith("study,")]
     m = re.fullmatch(r"study planner real-time factor: (\d+\.\d\d)", lines[-1])

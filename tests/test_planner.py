@@ -250,14 +250,14 @@ def test_refinement_on_demand_runs_from_a_cost_jump_for_the_hold_time():
     try:
         times = np.round(np.arange(0.0, 2.0, 0.01), 6)
         costs = np.where((times >= 1.0) & (times < 1.05), 50.0, 10.0)
-        refined = np.array([ps._wants_refinement(t, c) for t, c in zip(times, costs)])
+        refined = np.array([ps._wants_extra_compute(t, c) for t, c in zip(times, costs)])
         assert not refined[times < 1.0].any()
         assert refined[(times >= 1.0) & (times < 1.14)].all()  # the jump, then 0.1 s of hold
         assert not refined[times >= 1.15].any()
         # A cost that never settles (nan, inf) refines too.
-        assert ps._wants_refinement(3.0, np.inf)
+        assert ps._wants_extra_compute(3.0, np.inf)
         ps.reset()
-        assert not ps._wants_refinement(0.0, 1e6)  # after a reset the first cost is the new baseline
+        assert not ps._wants_extra_compute(0.0, 1e6)  # after a reset the first cost is the new baseline
     finally:
         ps.close()
 
@@ -270,12 +270,41 @@ def test_refinement_on_demand_counts_the_refined_replans(home_state):
         for ps in (always, never):
             for _ in range(3):
                 ps.plan(data)
-        assert always.stats["refined_replans"] == 3 and always.stats["rollouts"] == 3 * 2 * TINY.n_samples
-        assert never.stats["refined_replans"] == 0 and never.stats["rollouts"] == 3 * TINY.n_samples
+        assert always.stats["extra_replans"] == 3 and always.stats["rollouts"] == 3 * 2 * TINY.n_samples
+        assert never.stats["extra_replans"] == 0 and never.stats["rollouts"] == 3 * TINY.n_samples
         assert 0 < always.stats["plan_wall_max_s"] <= always.stats["plan_wall_s"]
     finally:
         always.close()
         never.close()
+
+
+def test_rounds_on_demand_run_one_round_until_the_cost_jumps(home_state):
+    # Compute on demand gates the further rounds as it gates the refinement: with a ratio no cost
+    # reaches only the first round runs (and plans as a one-round planner, bit for bit).
+    _, data = home_state
+    two = dataclasses.replace(TINY, iterations=2)
+    always, never = sampler(two), sampler(dataclasses.replace(two, refine_cost_ratio=1e9))
+    one = sampler(dataclasses.replace(TINY, iterations=1))
+    try:
+        for _ in range(3):
+            costs = [ps.plan(data) for ps in (always, never, one)]
+        assert always.stats["extra_replans"] == 3 and always.stats["rollouts"] == 3 * 2 * TINY.n_samples
+        assert never.stats["extra_replans"] == 0 and never.stats["rollouts"] == 3 * TINY.n_samples
+        assert one.stats["extra_replans"] == 0
+        np.testing.assert_array_equal(never.plan_knots, one.plan_knots)
+        assert costs[1] == costs[2]
+        # After a reset the first cost is the baseline; a cost far above it switches the rounds on.
+        low = dataclasses.replace(two, refine_cost_ratio=2.0, refine_hold_s=0.05)
+        ps = sampler(low)
+        try:
+            assert not ps._wants_extra_compute(0.0, 10.0)
+            assert ps._wants_extra_compute(0.01, 25.0) and ps._wants_extra_compute(0.05, 10.0)
+            assert not ps._wants_extra_compute(0.07, 10.0)
+        finally:
+            ps.close()
+    finally:
+        for ps in (always, never, one):
+            ps.close()
 
 
 def test_refined_preset_is_tuned_plus_one_cross_entropy_iteration_in_a_lighter_model():

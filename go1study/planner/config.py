@@ -80,16 +80,17 @@ class PlannerConfig:
     """Refinement: candidates per cross-entropy iteration, the previous winner included (None:
     ``n_samples``); fewer make an iteration cheaper (variants: ``data/ablations/planner.csv``)."""
     refine_cost_ratio: float = 0.0
-    """Refinement on demand: run the cross-entropy iterations only while the first round's best
-    cost is above this multiple of its running baseline (a stumble or a push), and for
-    ``refine_hold_s`` after (0: refine at every replan), to spend the compute only where it is
-    needed. The baseline is an exponential average, over ``refine_baseline_s`` of simulated time,
-    of the best costs of the replans that did not refine. Off in every preset (variants:
-    ``data/ablations/planner.csv``)."""
+    """Compute on demand: run what a replan does after its first round (the further ``iterations``
+    and the cross-entropy refinement) only while the first round's best cost is above this
+    multiple of its running baseline (a stumble or a push), and for ``refine_hold_s`` after (0: at
+    every replan), to spend the compute only where it is needed. The baseline is an exponential
+    average, over ``refine_baseline_s`` of simulated time, of the best costs of the replans that
+    ran one round. Off in every preset (variants: ``data/ablations/planner.csv`` and
+    ``data/ablations/mpc_compute.csv``)."""
     refine_hold_s: float = 0.5
-    """Refinement on demand: keep refining this long after the cost last crossed the ratio (s)."""
+    """Compute on demand: keep the extra rounds on this long after the cost last crossed the ratio (s)."""
     refine_baseline_s: float = 1.0
-    """Refinement on demand: time constant of the cost baseline (s)."""
+    """Compute on demand: time constant of the cost baseline (s)."""
     planning_warmstart: bool = True
     """Start the planning model's constraint solver from the last step's accelerations (MuJoCo's
     default); False starts it from the unconstrained ones, which reaches the same solution to the
@@ -130,7 +131,7 @@ class PlannerConfig:
         check_int("PlannerConfig.n_elite", self.n_elite, min_value=1)
         check_real("PlannerConfig.refine_cost_ratio", self.refine_cost_ratio, min_value=0.0)
         if 0.0 < self.refine_cost_ratio <= 1.0:
-            raise ValueError(f"PlannerConfig.refine_cost_ratio must be 0 (always refine) or above 1, "
+            raise ValueError(f"PlannerConfig.refine_cost_ratio must be 0 (every round at every replan) or above 1, "
                              f"got {self.refine_cost_ratio}")
         check_real("PlannerConfig.refine_hold_s", self.refine_hold_s, min_value=0.0)
         check_positive("PlannerConfig.refine_baseline_s", self.refine_baseline_s)

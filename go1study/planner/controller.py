@@ -118,7 +118,7 @@ class MPCController:
             out.update(replans=s["replans"], plan_ms_mean=1e3 * s["plan_wall_s"] / n,
                        plan_ms_max=1e3 * s["plan_wall_max_s"],
                        rollout_fraction=s["rollout_wall_s"] / max(1e-12, s["plan_wall_s"]),
-                       refined_fraction=s["refined_replans"] / n, velocity_offset_mps=self.velocity_offset_mps)
+                       extra_fraction=s["extra_replans"] / n, velocity_offset_mps=self.velocity_offset_mps)
         return out
 
     def close(self) -> None:

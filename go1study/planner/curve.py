@@ -28,34 +28,30 @@ def _velocity_term(cost, weight: float, norm_param: float, norm: str = "smooth_a
 def curve_planners(full: bool = False) -> dict[str, plannerlib.PlannerConfig]:
     """The planners of the compute curve: ``paper()`` and ``tuned()`` at several rounds per replan,
     and the changes the fall analysis pointed to: ``_allcoll`` plans with every collision of the
-    simulation (the legs can hit each other), ``_exact`` also with its elliptic friction cone (the
-    planning model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20); after it,
-    ``_v2``/``_v3`` weigh the velocity term 2 or 3 times (tracking), ``_it2`` plans two rounds,
-    ``_h4`` over 0.4 s, ``_tol8`` frees the feet within 8 cm, ``_raibert`` shifts the feet's home by
-    Raibert's rule (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second;
-    ``_sw`` adds ``stance_width`` (weight :data:`STANCE_WIDTH_WEIGHT`: the left and right feet kept
-    apart, where the feet-only planning model let them cross and strike each other), and ``_hd3``
-    weighs the heading term 3 times; ``_cc`` adds ``calf_clearance`` (weight
-    :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`, 3 cm: the lower calves kept off the
-    terrain, where a foot sunk into the ground let a calf touch it unseen),
-    and ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width`` to it;
-    ``_cc_cold_vi`` starts the planning model's solver cold (cheaper rollouts of the same physics)
-    and adds integral action on the speed (gain 1/s: the walk settles on the command): it is
-    :func:`go1study.planner.oneround`; ``_cc`` uses a study cost without those two settings, and
-    ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction
-    (cheaper rollouts of a slightly different model), ``_v5`` weighs the velocity term 5 times,
-    ``_v3`` 3 times (``_v3_e10`` also with exploration 0.1, ``_v3_e10_it2``, two rounds a replan,
-    is :func:`go1study.planner.study`; its ``_dt15`` and ``_dt20`` plan with a coarser step of
-    0.015 or 0.02 s over the same horizon), ``_v3p03`` 3 times with its ``smooth_abs`` norm sharpened to 0.03 m/s (a steadier
-    speed), and ``_vq10`` makes it quadratic with weight 10 (about the study's cost up to 0.1 m/s
-    off the goal, 3 times it at 0.5 m/s: a faster return after a push without a harder pull on the
-    walk's small errors);
-    ``_cc_cold_vi_sw`` and ``_cc_cold_vi_raibert`` are the study's planner with ``stance_width`` or
-    Raibert's rule added (the two remedies of the legs' strikes after lateral pushes), and
-    ``_cc_cold_vi_d60`` and ``_d65`` plan with a trot schedule whose feet stand 60 or 65 % of the
-    cycle (``CostParams.duty_factor``: all four feet down between the swings, where pushes that
-    met the walk on one foot or none fell most), and ``_cc_cold_vi_g300`` weighs the ``gait`` term
-    twice (300: the feet held closer to the trot's schedule)."""
+    simulation (the legs can hit each other), ``_exact`` also with its elliptic cone (the planning
+    model is the simulation's), ``_fp20`` adds ``foot_placement`` (weight 20); after it, ``_v2``/``_v3``
+    weigh the velocity term 2 or 3 times, ``_it2`` plans two rounds, ``_h4`` over 0.4 s, ``_tol8``
+    frees the feet within 8 cm, ``_raibert`` shifts the feet's home by Raibert's rule
+    (:data:`RAIBERT_GAIN_S`), ``_ramp1`` raises the velocity goal over the first second; ``_sw`` adds
+    ``stance_width`` (weight :data:`STANCE_WIDTH_WEIGHT`: the left and right feet kept apart, where
+    the feet-only planning model let them cross and strike each other), ``_hd3`` weighs the heading
+    term 3 times; ``_cc`` adds ``calf_clearance`` (weight :data:`go1study.planner.config.CALF_CLEARANCE_WEIGHT`,
+    3 cm: the lower calves kept off the terrain, where a foot sunk into the ground let a calf touch
+    it unseen), ``_cc_v2`` also weighs the velocity term twice, ``_cc_sw`` adds ``stance_width``;
+    ``_cc_cold_vi`` starts the planning solver cold (cheaper rollouts of the same physics) and adds
+    integral action on the speed (gain 1/s): it is :func:`go1study.planner.oneround`. After it,
+    ``_e10`` explores with 0.1 instead of 0.15, ``_nofl`` plans without the joints' dry friction,
+    ``_v5`` weighs the velocity term 5 times, ``_v3`` 3 times (``_v3_e10`` also explores with 0.1;
+    ``_v3_e10_it2``, two rounds a replan, is :func:`go1study.planner.study`, and its ``_n16`` has 16
+    candidates a round, ``_rp2`` replans every 0.02 s, ``_dt15``/``_dt20`` plan with a step of 0.015
+    or 0.02 s over the same horizon, ``_od2``/``_od15h1`` run the second round on demand,
+    ``PlannerConfig.refine_cost_ratio`` 2 or 1.5 with a hold of 0.5 or 1 s), ``_v3p03`` 3 times
+    with its ``smooth_abs`` norm sharpened to 0.03 m/s, ``_vq10`` makes it quadratic with weight 10
+    (about the study's cost up to 0.1 m/s off the goal, 3 times it at 0.5 m/s); ``_sw`` and
+    ``_raibert`` add ``stance_width`` or Raibert's rule (remedies of the legs' strikes after lateral
+    pushes), ``_d60``/``_d65`` plan a trot whose feet stand 60 or 65 % of the cycle
+    (``CostParams.duty_factor``: all four feet down between the swings, where pushes that met the
+    walk on one foot or none fell most), ``_g300`` weighs the ``gait`` term twice."""
     paper, tuned = plannerlib.paper(), plannerlib.tuned()
     fp20 = tuned.cost.with_weight("foot_placement", 20.0)
     sw = fp20.with_weight("stance_width", STANCE_WIDTH_WEIGHT)
@@ -89,16 +85,18 @@ def curve_planners(full: bool = False) -> dict[str, plannerlib.PlannerConfig]:
         "tuned_fp20_cc_cold_vi_v3": dataclasses.replace(study, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10": dataclasses.replace(study, exploration=0.1, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10_it2": dataclasses.replace(study, exploration=0.1, iterations=2, cost=cc_v3),
-        # Two rounds at the study's compute: 16 candidates a round, or a replan every 0.02 s.
         "tuned_fp20_cc_cold_vi_v3_e10_it2_n16": dataclasses.replace(
             study, exploration=0.1, iterations=2, n_samples=16, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10_it2_rp2": dataclasses.replace(
             study, exploration=0.1, iterations=2, replan_period_s=0.02, cost=cc_v3),
-        # The study's planner with a coarser planning step (0.015 or 0.02 s): fewer steps per horizon.
         "tuned_fp20_cc_cold_vi_v3_e10_it2_dt15": dataclasses.replace(
             study, exploration=0.1, iterations=2, planning_timestep_s=0.015, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_v3_e10_it2_dt20": dataclasses.replace(
             study, exploration=0.1, iterations=2, planning_timestep_s=0.02, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_od2": dataclasses.replace(
+            study, exploration=0.1, iterations=2, refine_cost_ratio=2.0, refine_hold_s=0.5, cost=cc_v3),
+        "tuned_fp20_cc_cold_vi_v3_e10_it2_od15h1": dataclasses.replace(
+            study, exploration=0.1, iterations=2, refine_cost_ratio=1.5, refine_hold_s=1.0, cost=cc_v3),
         "tuned_fp20_cc_cold_vi_vq10": dataclasses.replace(study, cost=_velocity_term(cc, 10.0, 0.1, "quadratic")),
         "tuned_fp20_cc_cold_vi_sw": dataclasses.replace(study, cost=cc.with_weight("stance_width", STANCE_WIDTH_WEIGHT)),
         "tuned_fp20_cc_cold_vi_raibert": dataclasses.replace(

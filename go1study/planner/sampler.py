@@ -97,8 +97,8 @@ class PredictiveSampler:
 
     def reset_stats(self) -> None:
         """Zero the counters: replans, wall time in plan() (total and longest) and in rollouts,
-        candidates rolled out, replans that ran the refinement."""
-        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0, "rollouts": 0, "refined_replans": 0,
+        candidates rolled out, replans that ran more than one round (extra rounds or refinement)."""
+        self.stats = {"replans": 0, "plan_wall_s": 0.0, "rollout_wall_s": 0.0, "rollouts": 0, "extra_replans": 0,
                       "plan_wall_max_s": 0.0}
 
     def reset(self, *, seed: int | None = None, t0: float = 0.0) -> None:
@@ -162,7 +162,9 @@ class PredictiveSampler:
         if self.config.keep_elites:
             order = [i for i in np.argsort(costs) if i != best and np.isfinite(costs[i])]
             self.runners_up = knots[order[: self.config.keep_elites]].copy()
-        for _ in range(self.config.iterations - 1):
+        extra = self._wants_extra_compute(t, best_cost)
+        self.stats["extra_replans"] += extra
+        for _ in range(self.config.iterations - 1 if extra else 0):
             # Another round of predictive sampling around the winner so far (candidate 0), as
             # MuJoCo MPC's planning loop runs while the physics advances.
             knots[0] = best_knots
@@ -173,8 +175,7 @@ class PredictiveSampler:
                 best_knots, best_cost = knots[i].copy(), costs[i]
                 self._keep_prediction(i)
         R = self.config.refine_samples or self.N
-        iterations = self.config.refine_iterations if self._wants_refinement(t, best_cost) else 0
-        self.stats["refined_replans"] += iterations > 0
+        iterations = self.config.refine_iterations if extra else 0
         for it in range(iterations):
             # Cross-entropy refinement: refit the mean to the elites, shrink the spread.
             elite = np.argsort(costs)[: self.config.n_elite]
@@ -214,10 +215,14 @@ class PredictiveSampler:
         if self.recorder is not None:
             self.predicted_qpos = self.state_out[candidate, :, 1:1 + 7].copy()
 
-    def _wants_refinement(self, t: float, first_round_cost: float) -> bool:
+    def _wants_extra_compute(self, t: float, first_round_cost: float) -> bool:
+        """Whether this replan runs what comes after its first round (more rounds, refinement):
+        always, or on demand (``refine_cost_ratio``) while the first round's cost is high."""
         cfg = self.config
-        if cfg.refine_iterations == 0 or cfg.refine_cost_ratio == 0.0:
-            return cfg.refine_iterations > 0
+        if cfg.iterations == 1 and cfg.refine_iterations == 0:
+            return False
+        if cfg.refine_cost_ratio == 0.0:
+            return True
         if not np.isfinite(first_round_cost):
             self._refine_until = t + cfg.refine_hold_s
         elif self._cost_baseline is None:

@@ -179,8 +179,26 @@ def _recorded_controllers(results_dir: Path):
         yield meta, [c for c in controllers if isinstance(c, dict)]
 
 
+def _by_table(pairs) -> str:
+    """``name (table, table), name (table)`` from ``(name, table)`` pairs; the tables are listed only
+    when there is more than one name."""
+    tables: dict[str, list[str]] = {}
+    for name, table in pairs:
+        tables.setdefault(name, [])
+        if table not in tables[name]:
+            tables[name].append(table)
+    if len(tables) == 1:
+        return next(iter(tables))
+    return ", ".join(f"{name} ({', '.join(sorted(t))})" for name, t in sorted(tables.items()))
+
+
+def _table_name(meta: Path) -> str:
+    return meta.name.removesuffix(".meta.json")
+
+
 def _policy_note(results_dir: Path) -> str:
-    """Which trained policies the RL rows are, and whether they are the study's recipe's."""
+    """Which trained policies the RL rows are (by table when they differ), and whether they are
+    the study's recipe's."""
     from go1study import rl
     from go1study.experiments.roster import STUDY_POLICY_SEEDS
 
@@ -188,27 +206,35 @@ def _policy_note(results_dir: Path) -> str:
     if not ran:
         return ""
     study = [rl.policy_folder_name(seed=s) for s in STUDY_POLICY_SEEDS]
-    note = "Its RL rows are the policies " + ", ".join(f"`{n}`" for n in ran) + "."
+    pairs = []
+    for meta, controllers in _recorded_controllers(results_dir):
+        if meta.name.startswith(("rl_policies.", "claims.")):
+            continue
+        names = sorted({Path(c["policy_dir"]).name for c in controllers if c.get("policy_dir")})
+        if names:
+            pairs.append((", ".join(f"`{n}`" for n in names), _table_name(meta)))
+    note = "Its RL rows are the policies " + _by_table(pairs) + "."
     if set(ran) != set(study):
         note += (f" The study's recipe is now `rl.{rl.STUDY_RECIPE}()` (" + ", ".join(f"`{n}`" for n in study)
-                 + "): the next full run (`make study`) measures its policies instead.")
+                 + "): the next full run (`make study`) measures its policies in every table.")
     return note
 
 
 def _planner_note(results_dir: Path) -> str:
-    """Which planner the MPC rows are, and whether it is the study's (:func:`go1study.planner.study`)."""
+    """Which planner the MPC rows are (by table when they differ), and whether it is the study's
+    (:func:`go1study.planner.study`)."""
     from go1study import planner as plannerlib
     from go1study.reliability_report import planner_named, same_config
 
-    stored = [c["planner"] for _, controllers in _recorded_controllers(results_dir) for c in controllers
-              if c.get("kind") == "mpc" and isinstance(c.get("planner"), dict) and c["planner"]]
+    stored = [(c["planner"], _table_name(meta)) for meta, controllers in _recorded_controllers(results_dir)
+              for c in controllers if c.get("kind") == "mpc" and isinstance(c.get("planner"), dict) and c["planner"]]
     if not stored:
         return ""
-    names = sorted({planner_named(c) or "a planner no longer defined (its config is in the tables' records)"
-                    for c in stored})
-    note = "Its MPC rows are " + ", ".join(names) + "."
-    if not all(same_config(plannerlib.study(), c) for c in stored):
-        note += " The study's MPC is now `planner.study()`: the next full run (`make study`) measures it instead."
+    pairs = [(planner_named(c) or "a planner no longer defined (its config is in the tables' records)", table)
+             for c, table in stored]
+    note = "Its MPC rows are " + _by_table(pairs) + "."
+    if not all(same_config(plannerlib.study(), c) for c, _ in stored):
+        note += " The study's MPC is now `planner.study()`: the next full run (`make study`) measures it in every table."
     return note
 
 

@@ -306,3 +306,9 @@ def test_results_section_names_the_planner_its_tables_ran_and_says_when_it_is_no
     record(planner.study())
     flat = " ".join(book.results_section(pd.DataFrame({"claim": ["1"]}), results_dir=tmp_path).split())
     assert "Its MPC rows are `planner.study()`." in flat and "MPC is now" not in flat
+    # Tables that ran different planners: each planner is named with its tables.
+    (tmp_path / "terrain.meta.json").write_text(json.dumps(
+        {"controllers": [{"kind": "mpc", "planner": config_to_dict(planner.tuned())}]}, default=str))
+    flat = " ".join(book.results_section(pd.DataFrame({"claim": ["1"]}), results_dir=tmp_path).split())
+    assert "Its MPC rows are `planner.study()` (push_x), `planner.tuned()` (terrain)." in flat, flat
+    assert "measures it in every table" in flat

@@ -8,8 +8,9 @@ Every ``replan_period_s`` of *simulated* time the planner:
    the plan never gets worse), the others add Gaussian noise of
    ``std = exploration × half the control range`` at every knot, clamped to
    the range;
-3. rolls all candidates out on a planning model (the same robot and terrain,
-   optionally with feet-only collisions and fewer solver iterations) with
+3. rolls all candidates out on a planning model (the same robot and terrain
+   without what no cost reads, optionally with feet-only collisions and fewer
+   solver iterations: :func:`~go1study.planner.sampler.planning_model`) with
    ``mujoco.rollout.Rollout`` (a persistent thread pool, preallocated buffers);
 4. scores them with a :class:`~go1study.costs.Cost`, vectorized in numpy
    over candidates and steps, and keeps the lowest.

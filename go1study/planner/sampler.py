@@ -24,7 +24,7 @@ def planning_model(scene: go1.SceneConfig, model_cfg: go1.ModelConfig) -> mujoco
     would compute at every step and never read. The visual meshes go (they neither collide nor
     carry mass: the bodies' inertias are explicit), and so do the accelerometers (no cost reads one,
     and one makes every step run a post-constraint pass). States and the other sensors are the
-    same bit for bit (``tests/test_planner.py``; timing: ``benchmarks/bench_planner.py``)."""
+    same bit for bit (``tests/test_planner.py``; timing: ``benchmarks/bench_planning_model.py``)."""
     spec = go1.make_spec(scene, model_cfg)
     for geom in list(spec.geoms):
         if geom.type == mujoco.mjtGeom.mjGEOM_MESH and geom.contype == 0 and geom.conaffinity == 0:

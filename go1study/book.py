@@ -160,11 +160,15 @@ def _provenance(results_dir: Path) -> str:
 def policies_of(results_dir: Path) -> list[str]:
     """The policy folders (names) whose trials the experiments' tables in ``results_dir`` hold, read
     from their ``.meta.json`` records (``rl_policies``, which holds every shipped recipe, aside)."""
-    names: set[str] = set()
+    return sorted({name for _, names in _table_policies(results_dir) for name in names})
+
+
+def _table_policies(results_dir: Path):
+    """Each experiment table in ``results_dir`` with the policy folders (names, sorted) its record
+    names; ``rl_policies`` and ``claims`` aside."""
     for meta, controllers in _recorded_controllers(results_dir):
         if not meta.name.startswith(("rl_policies.", "claims.")):
-            names |= {Path(c["policy_dir"]).name for c in controllers if c.get("policy_dir")}
-    return sorted(names)
+            yield _table_name(meta), sorted({Path(c["policy_dir"]).name for c in controllers if c.get("policy_dir")})
 
 
 def _recorded_controllers(results_dir: Path):
@@ -182,11 +186,9 @@ def _recorded_controllers(results_dir: Path):
 def _by_table(pairs) -> str:
     """``name (table, table), name (table)`` from ``(name, table)`` pairs; the tables are listed only
     when there is more than one name."""
-    tables: dict[str, list[str]] = {}
+    tables: dict[str, set[str]] = {}
     for name, table in pairs:
-        tables.setdefault(name, [])
-        if table not in tables[name]:
-            tables[name].append(table)
+        tables.setdefault(name, set()).add(table)
     if len(tables) == 1:
         return next(iter(tables))
     return ", ".join(f"{name} ({', '.join(sorted(t))})" for name, t in sorted(tables.items()))
@@ -206,13 +208,7 @@ def _policy_note(results_dir: Path) -> str:
     if not ran:
         return ""
     study = [rl.policy_folder_name(seed=s) for s in STUDY_POLICY_SEEDS]
-    pairs = []
-    for meta, controllers in _recorded_controllers(results_dir):
-        if meta.name.startswith(("rl_policies.", "claims.")):
-            continue
-        names = sorted({Path(c["policy_dir"]).name for c in controllers if c.get("policy_dir")})
-        if names:
-            pairs.append((", ".join(f"`{n}`" for n in names), _table_name(meta)))
+    pairs = [(", ".join(f"`{n}`" for n in names), table) for table, names in _table_policies(results_dir) if names]
     note = "Its RL rows are the policies " + _by_table(pairs) + "."
     if set(ran) != set(study):
         note += (f" The study's recipe is now `rl.{rl.STUDY_RECIPE}()` (" + ", ".join(f"`{n}`" for n in study)

@@ -13,7 +13,7 @@ import pytest
 
 from go1study import experiments as ex
 from go1study import metrics, planner, rl, runner
-from go1study.paths import RESULTS_DIR
+from go1study.paths import REPO_ROOT, RESULTS_DIR
 
 #: A planner small enough for a test: 4 candidates over a 0.05 s horizon.
 TINY_PLANNER = dataclasses.replace(planner.tuned(), n_samples=4, horizon_s=0.05, nthread=1)
@@ -553,6 +553,15 @@ def test_write_results_records_the_config_and_its_provenance(cache, monkeypatch)
     assert {"git_commit", "git_dirty"} <= set(meta) and meta == {**meta, **ex.git_state()}
     assert meta["python_version"].count(".") == 2 and meta["mujoco_version"] and meta["package_version"]
     assert meta["written_at"].endswith("+00:00")
+
+
+def test_write_results_records_policy_folders_relative_to_the_checkout(cache, monkeypatch, tmp_path):
+    monkeypatch.setenv("GO1STUDY_FAST", "1")
+    inside = ex.ppo(REPO_ROOT / "data" / "policies" / "ppo_long")
+    outside = ex.ppo(tmp_path / "ppo_mine")
+    path = ex.write_results("standardized_task", pd.DataFrame({"a": [1]}), controllers=[inside, outside, ex.stand()])
+    dirs = [c["policy_dir"] for c in json.loads(path.with_suffix(".meta.json").read_text())["controllers"]]
+    assert dirs == ["data/policies/ppo_long", str(tmp_path / "ppo_mine"), None]
 
 
 def test_git_state_sees_a_dirty_tree(tmp_path, monkeypatch):

@@ -75,6 +75,17 @@ def provenance() -> dict:
             "written_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
 
+def _portable(controller: dict) -> dict:
+    """A controller's record with its ``policy_dir`` relative to the checkout when it lies inside it,
+    so that a record reads the same whichever clone or copy wrote it."""
+    d = controller.get("policy_dir")
+    if d:
+        path = Path(d).resolve()
+        if path.is_relative_to(REPO_ROOT.resolve()):
+            controller = {**controller, "policy_dir": path.relative_to(REPO_ROOT.resolve()).as_posix()}
+    return controller
+
+
 def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: Sequence = (),
                   extra: dict | None = None, evaluation_seeds: bool = True) -> Path:
     """Write a tidy per-trial table atomically, with a ``<name>.meta.json`` record beside it.
@@ -105,7 +116,7 @@ def write_results(name: str, frame: pd.DataFrame, *, config=None, controllers: S
     meta = {"table": name, "notebook": RESULT_TABLES.get(name), "rows": len(frame), "columns": list(frame.columns),
             "fast_mode": fastmode.is_fast(), **provenance(),
             "config_class": type(config).__name__ if dataclasses.is_dataclass(config) else None,
-            "config": config_to_dict(config or {}), "controllers": [config_to_dict(c) for c in controllers],
+            "config": config_to_dict(config or {}), "controllers": [_portable(config_to_dict(c)) for c in controllers],
             **({"extra": config_to_dict(extra)} if extra else {})}
     atomic_write_csv(path, frame)
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")

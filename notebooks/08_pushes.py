@@ -22,11 +22,12 @@
 # lateral velocity deviates less.
 #
 # **How long it takes.** On a 2-core machine: 4 directions × 30 evaluation seeds (more than the
-# study's usual 10: the response metrics leave out the pushes that fell, and the MPC falls to about
-# a quarter of the sideways ones), each trial about 8 s (the push comes 4 to 6 s into the walk, then
-# 3 s are watched). The three PPO policies' 360 trials took under 3 minutes; the MPC's 120, about
-# 11 s of wall time each with two at a time, most of the rest: **28 minutes** measured (1,673 s with
-# `GO1STUDY_EXECUTOR=processes` and an empty cache). Cached trials make a rerun take seconds. Fast mode (`GO1STUDY_FAST=1`): 1 seed, a push at about 0.5 s,
+# study's usual 10: the response metrics leave out the pushes that fell), each trial about 8 s (the
+# push comes 4 to 6 s into the walk, then 3 s are watched). The three PPO policies' 360 trials take
+# a few minutes; the MPC's 120 (`planner.study()`, two rounds of planning per replan, at about 0.2
+# of real time per one-thread worker) most of the rest: **48 minutes** measured (2,869 s with
+# `GO1STUDY_EXECUTOR=processes` and an empty cache for the MPC's trials). Cached trials make a rerun
+# take seconds. Fast mode (`GO1STUDY_FAST=1`): 1 seed, a push at about 0.5 s,
 # 1.5 s trials, a smaller planner (`planner.fast()`); well under a minute.
 
 # %% tags=["parameters"]

@@ -20,12 +20,13 @@
 # measure both: recovery after the smallest push (of a ladder of forces) that makes each controller
 # fall, and the RMS torque and range of motion per joint kind while walking and under ±x pushes.
 #
-# **How long it takes.** On a 2-core machine, for 10 evaluation seeds. Falls: per controller and seed, pushes of
-# increasing force until one fails, each trial about 14 s (8 s watched after the push). MPC (about
-# 0.7× real time) needs 2 to 3 minutes per seed, depending on how many rungs of the ladder it
-# survives; PPO (about 30× real time) under a minute. Joint usage reuses notebook 07's walks and
-# notebook 08's pushes from the cache (about 6 more minutes of MPC without them); videos about a
-# minute: **about 30 minutes** (an estimate from the real-time factors). Fast mode (`GO1STUDY_FAST=1`): 1
+# **How long it takes.** On a 2-core machine, for 10 evaluation seeds. Falls: per controller and seed,
+# pushes of increasing force until one fails, each trial about 13 s (8 s watched after the push). The
+# MPC (`planner.study()`, about 0.2 of real time per one-thread worker) survives most rungs of the
+# ladder, so it needs about 5 minutes per seed; PPO (about 30× real time) under a
+# minute. Joint usage reuses notebook 07's walks and notebook 08's pushes from the cache where those
+# ran; videos about a minute: **45 minutes** measured (2,672 s with `GO1STUDY_EXECUTOR=processes`,
+# notebooks 07 and 08 run before it). Fast mode (`GO1STUDY_FAST=1`): 1
 # seed, short trials, a smaller planner.
 
 # %% tags=["parameters"]

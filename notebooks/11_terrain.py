@@ -232,20 +232,18 @@ plt.show()
 grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline=baseline, mpc="MPC")
 
 # %% [markdown]
-# **What the full run showed** (evaluation seeds 100–109; `ppo_randomized`, `_s1` and `_s2` are
-# training seeds 0, 1 and 2 of `rl.randomized()`, their final weights; this run's baseline was the
-# study's earlier recipe, `tuned`, whose policies the table above no longer holds — its numbers are
-# `data/results/rl_policies.csv`'s `tuned` rows until the study's next full run): the randomized policies
-# fell in **none** of their 30 slippery and 30 uneven walks. The study's three `tuned` policies
-# fell in 9 of 30 slippery walks (all 9 by training seed 1) and 11 of 30 uneven ones (4, 5 and 2
-# by seeds 0, 1, 2); the MPC, which plans with the ground's own friction and heightfield, fell in
-# 1 of 10 and 6 of 10. On uneven ground the randomized recipe's 0 of 30 is fewer falls than the
-# MPC's 6 of 10 (Fisher p = 0.0001) and the tuned recipe's 11 of 30 (p = 0.0003); on the slippery
-# floor it is fewer than the tuned recipe's (p = 0.002) and not shown to differ from the MPC's
-# (p = 0.25). Seed 1 is slower on uneven ground (7.5 m in 20 s, against 9.3 and 10.2 m). So the
-# paper's proposal holds here: with domain randomization the policy **falls less than both the
-# study's RL recipe and the MPC on uneven ground**, with every one of its training seeds. On flat
-# ground its seeds differ under the 150 N pushes: 17, 0 and 6 of 40 fall (notebook 03's table).
+# **What a full run showed**, the last one that ran this comparison to the end: evaluation seeds
+# 100–109, with the study's earlier controllers (the `tuned` recipe as the baseline, and the MPC
+# `tuned_fp20` of notebook 06's compute curve). The cells above compute the same comparison for
+# the controllers of this run, and their answer in words is the one to read. `ppo_randomized`,
+# `_s1` and `_s2` are training seeds 0, 1 and 2 of `rl.randomized()`, with their final weights. The
+# randomized policies fell in none of their 30 slippery and 30 uneven walks. The three `tuned`
+# policies fell in 9 of 30 slippery walks and 11 of 30 uneven ones. That MPC fell in 1 of 10 and
+# 6 of 10. On uneven ground the randomized recipe fell less than both (Fisher p = 0.0001 against
+# that MPC). The study's MPC now walks every one of the terrain table's 30 walks above (flat,
+# slippery and uneven), so the gap to close has moved: check the tests above for the randomized
+# recipe against it. On flat ground the randomized seeds differ under the 150 N pushes: 17, 0 and 6
+# of 40 fall (notebook 03's table).
 
 # %% [markdown]
 # ## Try it

@@ -78,11 +78,9 @@ def provenance() -> dict:
 def _portable(controller: dict) -> dict:
     """A controller's record with its ``policy_dir`` relative to the checkout when it lies inside it,
     so that a record reads the same whichever clone or copy wrote it."""
-    d = controller.get("policy_dir")
-    if d:
-        path = Path(d).resolve()
-        if path.is_relative_to(REPO_ROOT.resolve()):
-            controller = {**controller, "policy_dir": path.relative_to(REPO_ROOT.resolve()).as_posix()}
+    d, root = controller.get("policy_dir"), REPO_ROOT.resolve()
+    if d and Path(d).resolve().is_relative_to(root):
+        controller = {**controller, "policy_dir": Path(d).resolve().relative_to(root).as_posix()}
     return controller
 
 

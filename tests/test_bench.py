@@ -54,3 +54,12 @@ def test_bench_planning_model_checks_the_states_and_prints_the_ratio_last():
     full, lean = (int(re.search(rf"{w} model: (\d+) geoms", out.stdout).group(1)) for w in ("full", "lean"))
     assert lean < full
     assert re.fullmatch(r"ratio lean/full: \d+\.\d\d", lines[-1]), lines[-1]
+
+
+def test_bench_branching_checks_the_trajectories_and_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_branching.py"),
+                          "--planner", "fast", "--forces", "100", "--directions", "+x,-y", "--earliest", "0.1",
+                          "--after-push", "0.05"], capture_output=True, text=True, timeout=180, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert "2 push trials" in lines[0] and "equals its trial run alone" in lines[0], lines
+    assert re.fullmatch(r"ratio branched/alone wall time: \d+\.\d\d", lines[-1]), lines[-1]

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from go1study import experiments as ex
-from go1study import metrics, planner, rl, runner
+from go1study import branching, metrics, planner, rl, runner
 from go1study.paths import REPO_ROOT, RESULTS_DIR
 
 #: A planner small enough for a test: 4 candidates over a 0.05 s horizon.
@@ -33,7 +33,7 @@ def cache(tmp_path, monkeypatch):
 def counted_run(monkeypatch):
     """Replace the runner inside the trial cache by the real one plus a call counter."""
     calls = []
-    real = runner.run
+    real = ex.trials.run
 
     def run(controller, scenario, **kw):
         calls.append(scenario)
@@ -116,12 +116,16 @@ def test_trial_code_lists_every_file_a_trial_runs(cache, monkeypatch, kind):
         if event == "call" and frame.f_code.co_filename.startswith(str(pkg)):
             called.add(Path(frame.f_code.co_filename).relative_to(pkg).as_posix())
 
+    other = dataclasses.replace(sc, pushes=(dataclasses.replace(sc.pushes[0], force_n=(0.0, -50.0, 0.0)),))
+    branching.forget()
     sys.setprofile(profile)
-    try:
-        runner.run(ex.make_controller(TINY[kind]), sc)
+    try:  # the way trials run: the first walks to the push, the second branches from that walk
+        for scenario in (sc, other):
+            ex.trials.run(ex.make_controller(TINY[kind]), scenario, share=f"trace {kind}")
     finally:
         sys.setprofile(None)
-    assert {"runner.py", "model.py", "experiments/specs.py"} <= called  # the trace sees the trial
+        branching.forget()
+    assert {"runner.py", "branching.py", "model.py", "experiments/specs.py"} <= called  # the trace sees the trial
     listed = set(ex.TRIAL_CODE["common"] + ex.TRIAL_CODE[kind])
     assert called <= listed, f"TRIAL_CODE[{kind!r}] misses {sorted(called - listed)}"
     assert all((pkg / name).is_file() for names in ex.TRIAL_CODE.values() for name in names)
@@ -129,7 +133,7 @@ def test_trial_code_lists_every_file_a_trial_runs(cache, monkeypatch, kind):
 
 def test_interrupted_sweep_keeps_finished_trials_and_resumes(cache, monkeypatch):
     scenarios = [_short(seed=s) for s in range(4)]
-    real = runner.run
+    real = ex.trials.run
     calls = []
 
     def interrupted(controller, scenario, **kw):

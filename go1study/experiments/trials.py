@@ -8,7 +8,8 @@ runner's tidy frame) and ``meta.json`` (config, seed, versions, failure), writte
 A batch of trials (:func:`run_many`, and :func:`sweep` on top of it) runs through
 :mod:`go1study.executor`: in this process by default, or on local worker processes or a Dask
 cluster (``GO1STUDY_EXECUTOR``). The cache stays the single source: this process writes each
-trial as it arrives, whatever ran it.
+trial as it arrives, whatever ran it. Push trials of one controller that share their walk up to
+the push are simulated from one copy of that walk (:mod:`go1study.branching`), with the same result.
 """
 
 from __future__ import annotations
@@ -26,19 +27,21 @@ import mujoco
 import pandas as pd
 
 import go1study
+from go1study import branching
 from go1study import executor as executorlib
 from go1study._validate import check_choice
 from go1study.experiments.specs import CONTROLLER_KINDS, ControllerSpec, make_controller
 from go1study.experiments.summaries import walk_summary
 from go1study.io import atomic_write_text, config_hash, config_to_dict
 from go1study.paths import cache_dir
-from go1study.runner import Scenario, Trajectory, run
+from go1study.branching import run
+from go1study.runner import Scenario, Trajectory
 
 #: The modules (paths under ``go1study/``) whose source decides a trial's outcome, per controller kind:
 #: a change to any of them makes the cached trials of that kind stale (they are rerun, never silently
 #: reused). A test traces every function a trial of each kind calls and checks that its file is listed.
 TRIAL_CODE = {
-    "common": ("runner.py", "model.py", "terrain.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
+    "common": ("runner.py", "branching.py", "model.py", "terrain.py", "controllers.py", "io.py", "_validate.py", "experiments/specs.py"),
     "mpc": ("planner/__init__.py", "planner/splines.py", "planner/config.py", "planner/sampler.py",
             "planner/controller.py", "costs.py", "gait.py"),
     "ppo": ("rl.py", "env.py", "gait.py", "randomization.py"),
@@ -121,7 +124,7 @@ def run_cached(spec: ControllerSpec, scenario: Scenario, *, root: Path | None = 
         traj = _read_trajectory(folder, spec.label)
         traj.meta["cached"] = True
         return traj
-    traj = run(make_controller(spec), scenario, progress=progress)
+    traj = run(make_controller(spec), scenario, share=_share(spec), progress=progress)
     traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
     store(folder, traj)
     return traj
@@ -157,11 +160,17 @@ def simulate(job: tuple[ControllerSpec, Scenario, str]) -> Trajectory:
     (:func:`go1study.executor.rollout_threads`); its plans do not depend on it.
     """
     spec, scenario, key = job
-    traj = run(make_controller(_run_spec(spec)), scenario)
+    traj = run(make_controller(_run_spec(spec)), scenario, share=_share(spec))
     traj.meta.update(label=spec.label, trial_key=key, controller_spec=config_to_dict(spec))
     if os.environ.get(executorlib.THREADS_ENV) and spec.kind == "mpc":
         release(spec)  # a worker serves many planners: free this one's threads
     return traj
+
+
+def _share(spec: ControllerSpec) -> str:
+    """What names a controller to :func:`go1study.branching.run`: trials of one spec share walks
+    (its rollout thread count does not change a plan)."""
+    return json.dumps(spec.cache_key(), sort_keys=True, default=str)
 
 
 def _run_spec(spec: ControllerSpec) -> ControllerSpec:
@@ -217,6 +226,8 @@ def run_many(pairs: Iterable[tuple[ControllerSpec, Scenario]], *, root: Path | N
             where[key] = [i]
             jobs.append((spec, sc, key))
 
+    jobs = _by_shared_walk(jobs)
+
     def arrived(j: int, traj: Trajectory) -> None:
         key = jobs[j][2]
         store(root / key, traj)
@@ -231,6 +242,17 @@ def run_many(pairs: Iterable[tuple[ControllerSpec, Scenario]], *, root: Path | N
         raise TrialsFailed([(jobs[f.index][0], jobs[f.index][1], f.error) for f in failed])
     return out
 
+
+
+def _by_shared_walk(jobs: list) -> list:
+    """``jobs`` reordered so that trials that share their walk to the push run one after another
+    (:mod:`go1study.branching`: a worker then walks there once), each group where its first trial was."""
+    first: dict = {}
+    ranks = []
+    for i, (spec, sc, _) in enumerate(jobs):
+        key = branching.prefix_key(_share(spec), sc)
+        ranks.append(i if key is None else first.setdefault(key, i))
+    return [job for _, job in sorted(zip(ranks, jobs), key=lambda pair: pair[0])]
 
 
 def progress_bar(items, **kw):

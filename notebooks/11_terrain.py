@@ -21,14 +21,15 @@
 # planner's internal model contains the same ground (its friction and heightfield), while the
 # policy only ever saw the flat floor.
 #
-# **How long it takes.** On a 2-core machine: 3 scenes × 10 evaluation seeds × 20 s per controller;
-# the flat walks are those of notebook 07 and come from the cache if it ran. PPO (about 30× real
-# time) needs about 20 s; MPC (about 0.7× real time) about 10 minutes for the two new scenes (5 more
-# without notebook 07's cache); the images and videos a few minutes: **about 13 minutes** in all (an
-# estimate from the real-time factors). The domain-randomization section adds the reliability
-# study's 20 s slippery and uneven walks for every shipped policy and the MPC: 12 minutes here
-# for three policies and the MPC, two trials at a time, nearly all of it the MPC (about 0.2× real
-# time on uneven ground). Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
+# **How long it takes.** On a 2-core machine, with `GO1STUDY_EXECUTOR=processes` (two trials at a
+# time): 3 scenes × 10 evaluation seeds × 20 s per controller; the flat walks are those of notebook
+# 07 and come from the cache if it ran. PPO (about 30× real time) needs about 20 s per policy; the
+# study's MPC runs at about 0.2× real time per worker, so the terrain table took **about 30
+# minutes** from an empty cache (measured). The domain-randomization section adds the reliability
+# study's 20 s slippery and uneven walks for every shipped policy and the MPC, about 17 minutes
+# more (an estimate: 20 MPC walks at that speed). A rerun with those trials cached took 765 s
+# (measured), most of it the videos and the "Try it" solutions' new walks.
+# Fast mode (`GO1STUDY_FAST=1`): 1 seed × 2 s, a smaller planner.
 
 # %% tags=["parameters"]
 from go1study import experiments, fastmode, reliability, rl, seeds
@@ -232,18 +233,18 @@ plt.show()
 grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline=baseline, mpc="MPC")
 
 # %% [markdown]
-# **What a full run showed**, the last one that ran this comparison to the end: evaluation seeds
-# 100–109, with the study's earlier controllers (the `tuned` recipe as the baseline, and the MPC
-# `tuned_fp20` of notebook 06's compute curve). The cells above compute the same comparison for
-# the controllers of this run, and their answer in words is the one to read. `ppo_randomized`,
-# `_s1` and `_s2` are training seeds 0, 1 and 2 of `rl.randomized()`, with their final weights. The
-# randomized policies fell in none of their 30 slippery and 30 uneven walks. The three `tuned`
-# policies fell in 9 of 30 slippery walks and 11 of 30 uneven ones. That MPC fell in 1 of 10 and
-# 6 of 10. On uneven ground the randomized recipe fell less than both (Fisher p = 0.0001 against
-# that MPC). The study's MPC now walks every one of the terrain table's 30 walks above (flat,
-# slippery and uneven), so the gap to close has moved: check the tests above for the randomized
-# recipe against it. On flat ground the randomized seeds differ under the 150 N pushes: 17, 0 and 6
-# of 40 fall (notebook 03's table).
+# **What a full run showed**: evaluation seeds 100–109, the study's MPC (`planner.study()`) and
+# the three shipped training seeds each of `rl.long()` (the study's recipe) and `rl.randomized()`.
+# The randomized policies fell in none of their 30 slippery and 30 uneven walks, and neither did
+# the MPC in its 10 and 10. The `long` policies fell in 20 of 30 slippery walks (training seed 0
+# in none, seeds 1 and 2 in all 10) and in 24 of 30 uneven ones (10, 7 and 7). So randomization
+# closes the gap in falls: fewer than `long` on both grounds (Fisher p < 0.001), no difference from
+# the MPC shown (p = 1, 0 of 30 against 0 of 10). It does not close the gap in walking. On uneven
+# ground the randomized walks covered 9.22 m [8.50, 9.94] in 20 s against the MPC's 9.96 m
+# (Welch p = 0.046), at 0.459 m/s against 0.501 m/s (p = 0.039). On the slippery floor they went
+# farther than the MPC, 10.2 m against 9.92 m, by running above the command (0.516 m/s). On flat
+# ground the randomized seeds differ under the 150 N pushes: 17, 0 and 6 of 40 fall (notebook
+# 03's table), so it is not a recipe for the flat-ground bars.
 
 # %% [markdown]
 # ## Try it

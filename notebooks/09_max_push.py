@@ -22,10 +22,14 @@
 # paper-like search by bisection, and a check of the assumption it rests on: that failure is
 # monotone in the force.
 #
-# **How long it takes.** On a 2-core machine, the curves: 10 seeds × 7 forces × 4 directions per
-# controller (280 trials of about 8 s); PPO (about 30× real time) in about a minute and a half, MPC
-# (about 0.7× real time) in about 55 minutes (an estimate from those speeds). The bisections: 3
-# seeds × 4 directions, each about 9 trials, **about 22 minutes** (measured, from an empty cache).
+# **How long it takes.** Measured on a 2-core machine with `GO1STUDY_EXECUTOR=processes` (two
+# trials at a time) from an empty trial cache: **about 70 minutes** (4,200 s). The curves, 10
+# seeds × 7 forces × 4 directions per controller (280 trials of about 8 s each for the MPC and
+# for each of the three RL policies), took 50 minutes, nearly all of it the MPC's 280 at about
+# 0.2× real time per worker; the bisections, 3 seeds × 4 directions per controller, each about 9
+# trials, 13 minutes; the "Try it" solutions 5. Each seed's trials of one controller walk the same
+# seconds before the push; `go1study.branching` simulates that walk once per worker and branches
+# every push from a copy of it, with the same trajectories as trials run alone.
 # Every trial is cached, so an interrupted run resumes where it stopped. Fast mode
 # (`GO1STUDY_FAST=1`): one seed, two directions, 5 forces, short trials, a smaller planner.
 

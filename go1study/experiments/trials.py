@@ -27,14 +27,13 @@ import mujoco
 import pandas as pd
 
 import go1study
-from go1study import branching
 from go1study import executor as executorlib
 from go1study._validate import check_choice
+from go1study.branching import prefix_key, run
 from go1study.experiments.specs import CONTROLLER_KINDS, ControllerSpec, make_controller
 from go1study.experiments.summaries import walk_summary
 from go1study.io import atomic_write_text, config_hash, config_to_dict
 from go1study.paths import cache_dir
-from go1study.branching import run
 from go1study.runner import Scenario, Trajectory
 
 #: The modules (paths under ``go1study/``) whose source decides a trial's outcome, per controller kind:
@@ -185,7 +184,7 @@ def release(spec: ControllerSpec) -> None:
     from go1study.experiments import specs as specslib
 
     rs = _run_spec(spec)
-    key = json.dumps(rs.cache_key(), sort_keys=True, default=str) + str(rs.planner.nthread if rs.planner else "")
+    key = _share(rs) + str(rs.planner.nthread if rs.planner else "")
     controller = specslib._CONTROLLERS.pop(key, None)  # the key make_controller files it under
     if controller is not None and hasattr(controller, "close"):
         controller.close()
@@ -247,12 +246,10 @@ def run_many(pairs: Iterable[tuple[ControllerSpec, Scenario]], *, root: Path | N
 def _by_shared_walk(jobs: list) -> list:
     """``jobs`` reordered so that trials that share their walk to the push run one after another
     (:mod:`go1study.branching`: a worker then walks there once), each group where its first trial was."""
-    first: dict = {}
-    ranks = []
-    for i, (spec, sc, _) in enumerate(jobs):
-        key = branching.prefix_key(_share(spec), sc)
-        ranks.append(i if key is None else first.setdefault(key, i))
-    return [job for _, job in sorted(zip(ranks, jobs), key=lambda pair: pair[0])]
+    groups: dict = {}
+    for i, job in enumerate(jobs):
+        groups.setdefault(prefix_key(_share(job[0]), job[1]) or i, []).append(job)
+    return [job for group in groups.values() for job in group]
 
 
 def progress_bar(items, **kw):

@@ -24,6 +24,7 @@ dependencies:
       - mediapy==1.2.7
       - imageio-ffmpeg==0.8.1
       - tqdm==4.70.1
+      - threadpoolctl==3.8.0
       - jupytext==1.19.7
       - ipykernel==7.4.0
       - nbmake==1.5.5

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
+from threadpoolctl import ThreadpoolController
 
 from go1study import batchenv
 from go1study import env as go1env
@@ -43,6 +44,17 @@ STATS_SYNC_STEPS = 16
 #: process takes between two stretches, since waking a blocked process costs milliseconds here.
 WORKER_SPIN_S = 0.05
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
+_threadpools: ThreadpoolController | None = None
+
+
+def one_blas_thread():
+    """A context in which numpy's BLAS runs on one thread. Each worker has a core of its own, and
+    BLAS starts threads of its own for a large enough matrix product (a policy of 256 units
+    does), which then contend with the other workers for the cores."""
+    global _threadpools
+    if _threadpools is None:
+        _threadpools = ThreadpoolController()
+    return _threadpools.limit(limits=1, user_api="blas")
 
 
 def numpy_policy(policy) -> dict:
@@ -120,25 +132,26 @@ class PolicyShare(batchenv.BatchedVecEnv):
                "log_probs": np.empty((n_steps, n), np.float32), "rewards": np.empty((n_steps, n), np.float32),
                "dones": np.empty((n_steps, n), bool), "terminal_values": np.zeros((n_steps, n), np.float32)}
         episodes = []
-        for k in range(n_steps):
-            obs = normalize(self._raw_obs, stats)
-            mean, value = mean_and_value(params, obs)
-            action = mean + std * noise[k]
-            self.step_async(np.clip(action, -1.0, 1.0))
-            raw, reward, done, infos = self.step_wait()
-            self._episode += reward
-            self._episode_len += 1
-            for i in np.flatnonzero(done):
-                episodes.append({"r": round(float(self._episode[i]), 6), "l": int(self._episode_len[i]),
-                                 "t": round(time.time() - self._t0, 6)})
-                self._episode[i], self._episode_len[i] = 0.0, 0
-                if infos[i]["TimeLimit.truncated"]:  # bootstrap from the value where time, not a fall, ended it
-                    last = normalize(infos[i]["terminal_observation"][None], stats)
-                    out["terminal_values"][k, i] = gamma * mean_and_value(params, last)[1][0]
-            out["obs"][k], out["next_raw_obs"][k], out["actions"][k] = obs, raw, action
-            out["values"][k], out["rewards"][k], out["dones"][k] = value, reward, done
-            out["log_probs"][k] = log_p0 - 0.5 * np.sum(noise[k] * noise[k], axis=1)
-            self._raw_obs = raw
+        with one_blas_thread():  # a BLAS thread per worker, not per product
+            for k in range(n_steps):
+                obs = normalize(self._raw_obs, stats)
+                mean, value = mean_and_value(params, obs)
+                action = mean + std * noise[k]
+                self.step_async(np.clip(action, -1.0, 1.0))
+                raw, reward, done, infos = self.step_wait()
+                self._episode += reward
+                self._episode_len += 1
+                for i in np.flatnonzero(done):
+                    episodes.append({"r": round(float(self._episode[i]), 6), "l": int(self._episode_len[i]),
+                                     "t": round(time.time() - self._t0, 6)})
+                    self._episode[i], self._episode_len[i] = 0.0, 0
+                    if infos[i]["TimeLimit.truncated"]:  # bootstrap from the value where time, not a fall, ended it
+                        last = normalize(infos[i]["terminal_observation"][None], stats)
+                        out["terminal_values"][k, i] = gamma * mean_and_value(params, last)[1][0]
+                out["obs"][k], out["next_raw_obs"][k], out["actions"][k] = obs, raw, action
+                out["values"][k], out["rewards"][k], out["dones"][k] = value, reward, done
+                out["log_probs"][k] = log_p0 - 0.5 * np.sum(noise[k] * noise[k], axis=1)
+                self._raw_obs = raw
         out["episodes"] = episodes
         return out
 

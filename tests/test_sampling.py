@@ -128,3 +128,26 @@ def test_bad_settings_say_what_is_allowed():
     with pytest.raises(ValueError, match="one argument tuple per share"):
         venv.call_shares("collect", [(), ()])
     venv.close()
+
+
+def test_a_share_runs_the_policy_on_one_blas_thread(monkeypatch):
+    from threadpoolctl import threadpool_info
+
+    def blas_threads():
+        return {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+
+    seen = []
+    real = sampling.mean_and_value
+
+    def spy(params, obs):
+        seen.append(blas_threads())
+        return real(params, obs)
+
+    monkeypatch.setattr(sampling, "mean_and_value", spy)
+    before = blas_threads()
+    model = sampling.WorkerPPO("MlpPolicy", batchenv.make(CFG.env, 1, seed=0), n_steps=8, device="cpu")
+    share = sampling.PolicyShare([(CFG.env, 0, 0)])
+    share.reset()
+    share.collect(sampling.numpy_policy(model.policy), None, 0.99, 3)
+    assert seen and all(s == {1} for s in seen)
+    assert blas_threads() == before  # restored afterwards

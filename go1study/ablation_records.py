@@ -195,6 +195,12 @@ PPO_RECIPE += [
           "0.545-0.549 m/s (data/ablations/ppo_checkpoints.csv); training episodes lasted 889 steps at the end "
           "against 685 for heading(); trained in 699 s, the rule 328 s; seeds 1 and 2 not trained",
           commit="b1e932225812"),
+    _rule("heading penalty, hidden layers of 256 units (rl.net256())", "env.reward.heading=-20; net_arch=(256, 256)",
+          "net256", walk_falls=0, walk_vx_min_mps=0.529, walk_vx_max_mps=0.540, push_falls=20, push_met_bar=47,
+          notes="picked: the final 3.75 million steps (heading drift 2.1 deg); the others lost 26, 15 and 34 of the "
+          "80 pushes (heading() with 128 units and the same seed: 2-6 of 80 at the same candidates, "
+          "data/ablations/ppo_checkpoints.csv); trained in 1,139 s (rollouts 611 s, updates 528 s), the rule 294 s; "
+          "seeds 1 and 2 not trained", commit="bdcf18ebb4ba"),
     {**_rule("heading penalty, a fall costing 300 (rl.fallpenalty()), sampled actions",
              "env.reward.heading=-20; env.reward.termination=-300", "fallpenalty", steps=3_252_224,
              walk_falls=1, walk_vx_min_mps=0.471, walk_vx_max_mps=0.495, push_falls=10, push_met_bar=27,

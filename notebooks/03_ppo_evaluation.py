@@ -339,7 +339,8 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # `heading()` with a step size that falls linearly to zero (`rl.annealed()`), with training pushes
 # of 150–250 N (`rl.pushed()`), `wide()`'s 32 × 128 rollouts with the heading penalty
 # (`rl.wideheading()`), `tuned()` with a milder heading penalty (`rl.softheading()`, seeds 0 and
-# 1) and `heading()` with a fall costing 300 instead of 2 (`rl.fallpenalty()`). The rows of the
+# 1), `heading()` with a fall costing 300 instead of 2 (`rl.fallpenalty()`) and `heading()` with
+# hidden layers of 256 units instead of 128 (`rl.net256()`). The rows of the
 # ablation table below are their picks; `chosen()` with the
 # same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`,
 # which also holds the screened runs' candidates on the evaluation seeds).

@@ -312,6 +312,9 @@ class BatchedVecEnv(VecEnv):
         obs[:, 47:50] = self._command
         angle = 2 * np.pi * self._phase(idx)
         obs[:, 50], obs[:, 51] = np.sin(angle), np.cos(angle)
+        if self.config.obs_noise > 0:  # from each env's own stream, as the env draws it
+            draws = [self._rngs[i].standard_normal(go1env.OBS_DIM) for i in np.arange(self.num_envs)[idx]]
+            obs += self.config.obs_noise * go1env.OBS_NOISE_STD * np.array(draws)
         return obs
 
     def _terrain_heights(self, xy: np.ndarray) -> np.ndarray:

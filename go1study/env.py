@@ -46,6 +46,11 @@ OBS_LAYOUT = (
     ("gait_clock", 2),  # sin, cos of the trot phase
 )
 OBS_DIM = sum(n for _, n in OBS_LAYOUT)
+#: Std of the training observation noise per block at ``EnvConfig.obs_noise = 1`` (in the
+#: observation's units): about a cheap IMU's and joint encoder's errors; none on what the policy
+#: itself sets (its last action, the command, the gait clock).
+OBS_NOISE_STD = np.repeat(np.array([0.1, 0.2, 0.05, 0.05, 0.01, 0.15, 0.0, 0.0, 0.0], dtype=np.float32),
+                          [n for _, n in OBS_LAYOUT])
 
 
 @dataclass(frozen=True)
@@ -170,6 +175,9 @@ class EnvConfig:
     """Episode length before truncation (s)."""
     init_joint_noise_rad: float = 0.05
     """Uniform noise on the initial joint angles (rad)."""
+    obs_noise: float = 0.0
+    """Gaussian noise on the observations the env returns, as a multiple of :data:`OBS_NOISE_STD`
+    (0: none). A training-time perturbation: the runner's policy controller sees the true state."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """Weights of the reward terms."""
     push: PushConfig = field(default_factory=PushConfig)
@@ -193,6 +201,7 @@ class EnvConfig:
         check_positive("EnvConfig.action_scale_rad", self.action_scale_rad)
         check_positive("EnvConfig.episode_s", self.episode_s)
         check_real("EnvConfig.init_joint_noise_rad", self.init_joint_noise_rad, min_value=0.0, max_value=0.5)
+        check_real("EnvConfig.obs_noise", self.obs_noise, min_value=0.0, max_value=10.0)
         if not isinstance(self.randomization, DomainRandomization):
             raise TypeError(f"EnvConfig.randomization must be a DomainRandomization, got {self.randomization!r}")
 
@@ -305,7 +314,10 @@ class Go1WalkEnv(gym.Env):
         return (self.data.time * self.config.reward.gait_cadence_hz) % 1.0
 
     def _obs(self) -> np.ndarray:
-        return self._observer(self.data, last_action=self._last_action, command=self._command, phase=self.phase)
+        obs = self._observer(self.data, last_action=self._last_action, command=self._command, phase=self.phase)
+        if self.config.obs_noise > 0:
+            obs += self.config.obs_noise * OBS_NOISE_STD * self.np_random.standard_normal(OBS_DIM)
+        return obs
 
     def _schedule_push(self):
         lo, hi = self.config.push.interval_s

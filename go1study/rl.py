@@ -296,6 +296,13 @@ def net256() -> PPOConfig:
     return dataclasses.replace(heading(), net_arch=(256, 256), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
+def obsnoise() -> PPOConfig:
+    """:func:`heading` trained on noisy observations (``EnvConfig.obs_noise = 1``) and
+    :data:`LATE_CHECKPOINTS`: the part of the usual legged-robot robustness recipe not yet tried."""
+    cfg = heading()
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, obs_noise=1.0), checkpoint_timesteps=LATE_CHECKPOINTS)
+
+
 def randomized() -> PPOConfig:
     """:func:`tuned` trained on randomized robots and grounds: the paper's proposed remedy for RL's
     weak generalization, a named extra controller beside the study's (flat-ground) recipe.
@@ -318,7 +325,7 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {f.__name__: f for f in (paper, tuned, wide, heading, chosen, long, annealed, pushed, wideheading,
-                                   softheading, fallpenalty, net256, randomized, fast)}
+                                   softheading, fallpenalty, net256, obsnoise, randomized, fast)}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:

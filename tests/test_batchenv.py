@@ -176,3 +176,22 @@ def test_bad_arguments():
         batchenv.BatchedVecEnv(2, config="flat")
     with pytest.raises(ValueError, match="PPOConfig.vec_env"):
         rl.PPOConfig(vec_env="gpu")
+
+
+def test_observation_noise_is_the_envs_and_only_in_the_observations():
+    """With ``obs_noise`` the batch draws each env's noise from that env's stream, as Go1Walk-v0
+    does: the same noisy observations on the first steps, bit for bit, and within the side-by-side
+    tolerance after. Against the run without noise, the first steps' physics and rewards are the
+    same and the observations differ by unit noise in units of OBS_NOISE_STD, none where it is 0."""
+    noisy = _pushed_config(obs_noise=1.0)
+    (ob, rb, db), (oe, re, de) = _side_by_side(noisy, n_envs=3, steps=20, action_scale=0.3)
+    assert np.array_equal(ob[:2], oe[:2])
+    np.testing.assert_allclose(ob, oe, atol=1e-2, rtol=0)
+    assert np.array_equal(db, de)
+    (ob0, rb0, _), _ = _side_by_side(_pushed_config(), n_envs=3, steps=20, action_scale=0.3)
+    err = (ob - ob0)[:2].reshape(-1, go1env.OBS_DIM) / np.where(go1env.OBS_NOISE_STD > 0, go1env.OBS_NOISE_STD, 1)
+    assert 0.7 < err[:, go1env.OBS_NOISE_STD > 0].std() < 1.3  # unit noise in units of the stds
+    assert np.array_equal(err[:, go1env.OBS_NOISE_STD == 0], np.zeros_like(err[:, go1env.OBS_NOISE_STD == 0]))
+    assert np.array_equal(rb[0], rb0[0])
+    with pytest.raises(ValueError, match="EnvConfig.obs_noise"):
+        dataclasses.replace(noisy, obs_noise=-1.0)

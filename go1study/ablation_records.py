@@ -201,6 +201,13 @@ PPO_RECIPE += [
           "80 pushes (heading() with 128 units and the same seed: 2-6 of 80 at the same candidates, "
           "data/ablations/ppo_checkpoints.csv); trained in 1,139 s (rollouts 611 s, updates 528 s), the rule 294 s; "
           "seeds 1 and 2 not trained", commit="bdcf18ebb4ba"),
+    _rule("heading penalty, noisy training observations (rl.obsnoise())", "env.reward.heading=-20; env.obs_noise=1",
+          "obsnoise", walk_falls=0, walk_vx_min_mps=0.492, walk_vx_max_mps=0.494, push_falls=25, push_met_bar=55,
+          notes="picked: 3.25 million steps (heading drift 0.8 deg); the others lost 26, 42 and 30 of the 80 pushes, "
+          "the last walking at 0.38 m/s (heading() with the same seed: 2-6 of 80 at the same candidates, "
+          "data/ablations/ppo_checkpoints.csv); noise std per block env.OBS_NOISE_STD (0.1 m/s, 0.2 rad/s, 0.05, "
+          "0.05, 0.01 rad, 1.5 rad/s); trained in 842 s, the rule 279 s; seeds 1 and 2 not trained",
+          commit="ede4b858fcf9"),
     {**_rule("heading penalty, a fall costing 300 (rl.fallpenalty()), sampled actions",
              "env.reward.heading=-20; env.reward.termination=-300", "fallpenalty", steps=3_252_224,
              walk_falls=1, walk_vx_min_mps=0.471, walk_vx_max_mps=0.495, push_falls=10, push_met_bar=27,

@@ -340,7 +340,8 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # of 150–250 N (`rl.pushed()`), `wide()`'s 32 × 128 rollouts with the heading penalty
 # (`rl.wideheading()`), `tuned()` with a milder heading penalty (`rl.softheading()`, seeds 0 and
 # 1), `heading()` with a fall costing 300 instead of 2 (`rl.fallpenalty()`) and `heading()` with
-# hidden layers of 256 units instead of 128 (`rl.net256()`). The rows of the
+# hidden layers of 256 units instead of 128 (`rl.net256()`) or trained on noisy observations
+# (`rl.obsnoise()`). The rows of the
 # ablation table below are their picks; `chosen()` with the
 # same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`,
 # which also holds the screened runs' candidates on the evaluation seeds).

@@ -145,7 +145,7 @@ def test_a_share_runs_the_policy_on_one_blas_thread(monkeypatch):
 
     monkeypatch.setattr(sampling, "mean_and_value", spy)
     before = blas_threads()
-    model = sampling.WorkerPPO("MlpPolicy", batchenv.make(CFG.env, 1, seed=0), n_steps=8, device="cpu")
+    model = sampling.WorkerPPO("MlpPolicy", batchenv.make(CFG.env, 1, seed=0), n_steps=8, batch_size=8, device="cpu")
     share = sampling.PolicyShare([(CFG.env, 0, 0)])
     share.reset()
     share.collect(sampling.numpy_policy(model.policy), None, 0.99, 3)

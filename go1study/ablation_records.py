@@ -199,13 +199,15 @@ PPO_RECIPE += [
           "net256", walk_falls=0, walk_vx_min_mps=0.529, walk_vx_max_mps=0.540, push_falls=20, push_met_bar=47,
           notes="picked: the final 3.75 million steps (heading drift 2.1 deg); the others lost 26, 15 and 34 of the "
           "80 pushes (heading() with 128 units and the same seed: 2-6 of 80 at the same candidates, "
-          "data/ablations/ppo_checkpoints.csv); trained in 1,139 s (rollouts 611 s, updates 528 s), the rule 294 s; "
+          "data/ablations/ppo_checkpoints.csv, where the pick lost 9 of the 40 evaluation pushes); "
+          "trained in 1,139 s (rollouts 611 s, updates 528 s), the rule 294 s; "
           "seeds 1 and 2 not trained", commit="bdcf18ebb4ba"),
     _rule("heading penalty, noisy training observations (rl.obsnoise())", "env.reward.heading=-20; env.obs_noise=1",
           "obsnoise", walk_falls=0, walk_vx_min_mps=0.492, walk_vx_max_mps=0.494, push_falls=25, push_met_bar=55,
           notes="picked: 3.25 million steps (heading drift 0.8 deg); the others lost 26, 42 and 30 of the 80 pushes, "
           "the last walking at 0.38 m/s (heading() with the same seed: 2-6 of 80 at the same candidates, "
-          "data/ablations/ppo_checkpoints.csv); noise std per block env.OBS_NOISE_STD (0.1 m/s, 0.2 rad/s, 0.05, "
+          "data/ablations/ppo_checkpoints.csv, where the pick lost 15 of the 40 evaluation pushes); "
+          "noise std per block env.OBS_NOISE_STD (0.1 m/s, 0.2 rad/s, 0.05, "
           "0.05, 0.01 rad, 1.5 rad/s); trained in 842 s, the rule 279 s; seeds 1 and 2 not trained",
           commit="ede4b858fcf9"),
     {**_rule("heading penalty, a fall costing 300 (rl.fallpenalty()), sampled actions",

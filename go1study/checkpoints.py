@@ -253,10 +253,11 @@ def write_transfer(table: pd.DataFrame, runs: Sequence[str | Path] = (), path: P
         old_meta = path.with_suffix(".meta.json")
         if old_meta.is_file():
             trained = {**json.loads(old_meta.read_text()).get("runs", {}), **trained}
+    made = provenance()  # before the table is written: the new table does not make the checkout dirty
     atomic_write_csv(path, table)
     meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.checkpoints transfer",
             "seeds": "tuning_*: the rule's trials on tuning seeds (ChoiceConfig); evaluation_*: the same kinds of "
-                     "trials on the evaluation seeds, which chose nothing", "runs": trained, **provenance()}
+                     "trials on the evaluation seeds, which chose nothing", "runs": trained, **made}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path
 

@@ -245,9 +245,10 @@ def write_compute_table(table: pd.DataFrame, *, path: Path | None = None, extra:
     from go1study.io import atomic_write_csv
 
     path = COMPUTE_TABLE if path is None else Path(path)
+    made = provenance()  # before the table is written: the new table does not make the checkout dirty
     atomic_write_csv(path, table)
     meta = {"table": path.stem, "rows": len(table), "written_by": "python -m go1study.reliability curve",
-            "seeds": "tuning seeds (0-99): this table chose the study's planner", **provenance(), **(extra or {})}
+            "seeds": "tuning seeds (0-99): this table chose the study's planner", **made, **(extra or {})}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return path
 
@@ -434,8 +435,9 @@ def write_push_feet(planners: dict[str, plannerlib.PlannerConfig], tuning_seeds,
     old_meta = path.with_suffix(".meta.json")
     if old_meta.is_file():
         configs = {**json.loads(old_meta.read_text()).get("planners", {}), **configs}
+    made = provenance()  # before the table is written: the new table does not make the checkout dirty
     atomic_write_csv(path, new)
     meta = {"table": path.stem, "rows": len(new), "written_by": "python -m go1study.reliability feet",
-            "planners": configs, "trials": config_to_dict(cfg), **provenance()}
+            "planners": configs, "trials": config_to_dict(cfg), **made}
     atomic_write_text(path.with_suffix(".meta.json"), json.dumps(meta, indent=2, default=str) + "\n")
     return new, path

@@ -166,3 +166,23 @@ def test_every_folder_of_a_run_records_the_commit_it_started_with(tmp_path, monk
     out = rl.train(TINY, tmp_path / "run", progress=False)
     commits = {json.loads((d / "meta.json").read_text())["git_commit"] for d in [*training.checkpoint_dirs(out), out]}
     assert commits == {"commit0"}
+
+
+def test_a_rewritten_table_does_not_record_its_own_write_as_a_dirty_checkout(tmp_path, monkeypatch):
+    import subprocess
+
+    from go1study.experiments import results
+
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    run = lambda *a: subprocess.run(["git", "-C", str(repo), *a], check=True, capture_output=True)  # noqa: E731
+    table = pd.DataFrame({"policy": ["ppo_a"], "candidate": ["step_1"]})
+    path = repo / "t.csv"
+    table.to_csv(path, index=False)
+    run("init", "-q")
+    run("add", "t.csv")
+    run("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    monkeypatch.setattr(results, "REPO_ROOT", repo)
+    checkpoints.write_transfer(table.assign(candidate="step_2"), [], path=path)
+    assert pd.read_csv(path)["candidate"].tolist() == ["step_2"]
+    assert json.loads(path.with_suffix(".meta.json").read_text())["git_dirty"] is False

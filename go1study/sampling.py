@@ -26,6 +26,7 @@ torch policy's. ``benchmarks/bench_train.py --rollouts sb3,workers`` times the t
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -47,14 +48,17 @@ _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 _threadpools: ThreadpoolController | None = None
 
 
-def one_blas_thread():
-    """A context in which numpy's BLAS runs on one thread. Each worker has a core of its own, and
-    BLAS starts threads of its own for a large enough matrix product (a policy of 256 units
-    does), which then contend with the other workers for the cores."""
+def blas_threads(n: int | None = 1):
+    """A context in which numpy's BLAS runs on ``n`` threads (None: as many as BLAS likes). Each
+    worker has a core of its own, and BLAS starts threads of its own for a large enough matrix
+    product (a policy of 256 units does), which then contend with the other workers for the
+    cores; ``benchmarks/bench_rollout_blas.py`` times both."""
     global _threadpools
+    if n is None:
+        return contextlib.nullcontext()
     if _threadpools is None:
         _threadpools = ThreadpoolController()
-    return _threadpools.limit(limits=1, user_api="blas")
+    return _threadpools.limit(limits=n, user_api="blas")
 
 
 def numpy_policy(policy) -> dict:
@@ -119,10 +123,11 @@ class PolicyShare(batchenv.BatchedVecEnv):
         self._episode_len[:] = 0
         return self._raw_obs
 
-    def collect(self, params: dict, stats, gamma: float, n_steps: int) -> dict:
+    def collect(self, params: dict, stats, gamma: float, n_steps: int, blas: int | None = 1) -> dict:
         """Run ``n_steps`` control steps with the policy ``params`` (:func:`numpy_policy`) acting on
-        observations normalized with ``stats`` (:func:`normalize`); the arrays a rollout stores,
-        each ``(n_steps, n_envs, ...)``, and the episodes that ended."""
+        observations normalized with ``stats`` (:func:`normalize`), numpy's BLAS on ``blas``
+        threads (:func:`blas_threads`); the arrays a rollout stores, each ``(n_steps, n_envs, ...)``,
+        and the episodes that ended."""
         n, std = self.num_envs, np.exp(params["log_std"])
         log_p0 = -float(np.sum(params["log_std"])) - _LOG_SQRT_2PI * len(std)
         noise = np.stack([rng.standard_normal((n_steps, 12), dtype=np.float32) for rng in self._noise], axis=1)
@@ -132,7 +137,7 @@ class PolicyShare(batchenv.BatchedVecEnv):
                "log_probs": np.empty((n_steps, n), np.float32), "rewards": np.empty((n_steps, n), np.float32),
                "dones": np.empty((n_steps, n), bool), "terminal_values": np.zeros((n_steps, n), np.float32)}
         episodes = []
-        with one_blas_thread():  # a BLAS thread per worker, not per product
+        with blas_threads(blas):
             for k in range(n_steps):
                 obs = normalize(self._raw_obs, stats)
                 mean, value = mean_and_value(params, obs)

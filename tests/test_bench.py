@@ -63,3 +63,11 @@ def test_bench_branching_checks_the_trajectories_and_prints_the_ratio_last():
     lines = out.stdout.strip().splitlines()
     assert "2 push trials" in lines[0] and "equals its trial run alone" in lines[0], lines
     assert re.fullmatch(r"ratio branched/alone wall time: \d+\.\d\d", lines[-1]), lines[-1]
+
+
+def test_bench_rollout_blas_times_both_settings_and_prints_the_ratio_last():
+    out = subprocess.run([sys.executable, str(paths.REPO_ROOT / "benchmarks" / "bench_rollout_blas.py"),
+                          "--steps", "4", "--repeats", "1"], capture_output=True, text=True, timeout=120, check=True)
+    lines = out.stdout.strip().splitlines()
+    assert re.fullmatch(r"ratio one thread/own threads: \d+\.\d\d", lines[-1]), lines[-1]
+    assert sum(line.startswith(("one BLAS thread:", "BLAS's own threads:")) for line in lines) == 2

@@ -148,6 +148,10 @@ def test_a_share_runs_the_policy_on_one_blas_thread(monkeypatch):
     model = sampling.WorkerPPO("MlpPolicy", batchenv.make(CFG.env, 1, seed=0), n_steps=8, batch_size=8, device="cpu")
     share = sampling.PolicyShare([(CFG.env, 0, 0)])
     share.reset()
-    share.collect(sampling.numpy_policy(model.policy), None, 0.99, 3)
+    params = sampling.numpy_policy(model.policy)
+    share.collect(params, None, 0.99, 3)  # blas=1, the default
     assert seen and all(s == {1} for s in seen)
     assert blas_threads() == before  # restored afterwards
+    seen.clear()
+    share.collect(params, None, 0.99, 2, None)  # BLAS's own choice, as the benchmark compares
+    assert seen and all(s == before for s in seen)

@@ -288,11 +288,16 @@ def fallpenalty() -> PPOConfig:
 FALL_PENALTY = -300.0
 
 
+def longfall() -> PPOConfig:
+    """:func:`long` with :func:`fallpenalty`'s fall cost: the two changes whose picks lost the fewest
+    evaluation pushes, longer training and a costly fall, together."""
+    return _with_reward(long(), termination=FALL_PENALTY)
+
+
 def net256() -> PPOConfig:
-    """:func:`heading` with two hidden layers of 256 units instead of 128 (the policy and the value
-    function) and :data:`LATE_CHECKPOINTS`: every reward, push and schedule change tried left each
-    training seed losing 1-7 of 40 pushes, and the network's size is the one part of the recipe
-    none of them changed."""
+    """:func:`heading` with two hidden layers of 256 units instead of 128 (policy and value function)
+    and :data:`LATE_CHECKPOINTS`: each reward, push and schedule change tried left every training
+    seed losing 1-7 of 40 pushes, and none of them changed the network's size."""
     return dataclasses.replace(heading(), net_arch=(256, 256), checkpoint_timesteps=LATE_CHECKPOINTS)
 
 
@@ -325,13 +330,12 @@ def fast() -> PPOConfig:
 
 
 PRESETS = {f.__name__: f for f in (paper, tuned, wide, heading, chosen, long, annealed, pushed, wideheading,
-                                   softheading, fallpenalty, net256, obsnoise, randomized, fast)}
+                                   softheading, fallpenalty, longfall, net256, obsnoise, randomized, fast)}
 
 
 def train(cfg: PPOConfig, out_dir: str | Path, *, progress: bool = True) -> Path:
     """Train PPO with ``cfg`` and save the policy folder to ``out_dir``: :func:`go1study.training.train`."""
     from go1study import training
-
     return training.train(cfg, out_dir, progress=progress)
 
 
@@ -409,8 +413,6 @@ class PPOController:
     name = "ppo"
 
     def __init__(self, policy_dir: str | Path | None = None, *, deterministic: bool | None = None):
-        import pickle
-
         from stable_baselines3 import PPO
 
         policy_dir = Path(policy_dir) if policy_dir is not None else default_policy_dir()
@@ -488,7 +490,6 @@ class PPOController:
 def main(argv=None) -> None:
     """``python -m go1study.rl train --preset long --out DIR [...]``: :func:`go1study.training.main`."""
     from go1study import training
-
     training.main(argv)
 
 

@@ -183,13 +183,15 @@ def transfer(runs: Sequence[str | Path], n_seeds: int | None = None, *, executor
     from go1study.experiments.policies import recipe_of
 
     seeds = seedlib.evaluation_seeds(n_seeds)
-    out = []
-    for run in map(Path, runs):
-        choice_path = run / CHOICE_FILE
-        if not choice_path.is_file():
-            raise FileNotFoundError(f"{choice_path} is missing: apply the rule first "
+    runs = [Path(r) for r in runs]
+    for run in runs:  # every folder checked before the first trial runs
+        if not (run / CHOICE_FILE).is_file():
+            raise FileNotFoundError(f"{run / CHOICE_FILE} is missing: apply the rule first "
                                     f"(`python -m go1study.checkpoints choose {run}`)")
-        choice = pd.read_csv(choice_path)
+        recipe_of(run)
+    out = []
+    for run in runs:
+        choice = pd.read_csv(run / CHOICE_FILE)
         dirs = [run / "checkpoints" / c for c in choice["candidate"]]
         evaluation = _tally(dirs, seeds, seeds, reliability.default_config(), executor=executor, progress=progress)
         merged = choice[["candidate", "timesteps", "rank", "chosen", *_SCORES]].rename(

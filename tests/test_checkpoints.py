@@ -126,6 +126,22 @@ def test_transfer_needs_a_chosen_folder(run):
         checkpoints.transfer([run], n_seeds=1)
 
 
+def test_transfer_checks_every_folder_name_before_any_trial(run, tmp_path, monkeypatch):
+    import shutil
+
+    good, bad = tmp_path / "ppo_chosen", tmp_path / "chosen_s1"
+    for folder in (good, bad):
+        shutil.copytree(run, folder)
+        (folder / checkpoints.CHOICE_FILE).write_text("candidate\n")
+
+    def no_trials(*args, **kwargs):
+        raise AssertionError("a trial ran before the folder names were checked")
+
+    monkeypatch.setattr(checkpoints, "_tally", no_trials)
+    with pytest.raises(ValueError, match=r"'chosen_s1' is not named ppo_<recipe>"):
+        checkpoints.transfer([good, bad], n_seeds=1)
+
+
 def _transfer_table(tuning, evaluation):
     n = len(tuning)
     return pd.DataFrame({"candidate": [f"c{i}" for i in range(n)], "policy_seed": [0] * n,

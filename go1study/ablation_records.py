@@ -222,6 +222,34 @@ PPO_RECIPE += [
                "says deterministic: false"},
 ]
 
+
+def _long_rule(variant, changed, preset, *, seed, alone=True, **values):
+    """A row of a preset with :func:`go1study.rl.long`'s length and candidates, judged by the rule."""
+    row = _rule(variant, changed, preset, seed=seed, steps=7_503_872, **values)
+    if not alone:
+        row["source"] = row["source"].replace(" alone on 2 cores", " on 2 cores, other jobs beside it")
+    row["changed_fields"] = changed + "; total_timesteps=7500000; checkpoint_timesteps=(4e6, 4.5e6, ..., 7e6)"
+    return row
+
+
+_LONGFALL = ("heading penalty, a fall costing 300, 7.5 million steps (rl.longfall())",
+             "env.reward.heading=-20; env.reward.termination=-300", "longfall")
+PPO_RECIPE += [
+    _long_rule(_LONGFALL[0] + ", seed 1", _LONGFALL[1] + "; seed=1", _LONGFALL[2], seed=1,
+               walk_falls=0, walk_vx_min_mps=0.509, walk_vx_max_mps=0.511, push_falls=0, push_met_bar=80,
+               notes="picked: 7.0 million steps (heading drift 3.8 deg on these walks); the other candidates lost "
+               "0, 0, 0, 1, 5, 1 and 0 of the 80 pushes, 0-29 off the band (long() with the same seed: its pick "
+               "lost 3 of 80); on the evaluation seeds (data/ablations/ppo_checkpoints.csv) no candidate fell in a "
+               "push and the pick lost none of 40, none off the band, drift 3.5 deg; trained in 1,616 s (rollouts "
+               "1,073 s, updates 543 s), the rule 366 s", commit="f07820f72503"),
+    _long_rule(_LONGFALL[0] + ", seed 2", _LONGFALL[1] + "; seed=2", _LONGFALL[2], seed=2, alone=False,
+               walk_falls=0, walk_vx_min_mps=0.495, walk_vx_max_mps=0.498, push_falls=1, push_met_bar=79,
+               notes="picked: 7.0 million steps (heading drift 0.5 deg); the other candidates lost 1, 1, 3, 0, 8, "
+               "10 and 12 of the 80 pushes (long() with the same seed: its pick lost 6 of 80); trained in 2,308 s "
+               "with the test suite sharing the cores for about 17 minutes (rollouts 1,592 s, updates 715 s), "
+               "the rule 345 s", commit="f07820f72503"),
+]
+
 # --------------------------------------------------------------------------------------
 # go1study.planner: variants of tuned() and refined()
 # --------------------------------------------------------------------------------------

@@ -209,7 +209,7 @@ def test_the_shipped_policy_loads_and_acts():
     assert meta["chosen_checkpoint"] and all(s in seeds.TUNING_SEEDS for s in chosen_on)
 
 
-@pytest.mark.parametrize("recipe, preset", [("tuned", rl.tuned), ("long", rl.long)])
+@pytest.mark.parametrize("recipe, preset", [("tuned", rl.tuned), ("long", rl.long), ("longfall", rl.longfall)])
 def test_the_shipped_policies_were_trained_with_their_preset(recipe, preset):
     for seed in (0, 1, 2):
         name = f"ppo_{recipe}" if seed == 0 else f"ppo_{recipe}_s{seed}"

@@ -235,6 +235,11 @@ def _long_rule(variant, changed, preset, *, seed, alone=True, **values):
 _LONGFALL = ("heading penalty, a fall costing 300, 7.5 million steps (rl.longfall())",
              "env.reward.heading=-20; env.reward.termination=-300", "longfall")
 PPO_RECIPE += [
+    _long_rule(_LONGFALL[0], _LONGFALL[1], _LONGFALL[2], seed=0,
+               walk_falls=0, walk_vx_min_mps=0.523, walk_vx_max_mps=0.524, push_falls=0, push_met_bar=80,
+               notes="picked: the final 7.5 million steps (heading drift 0.5 deg); the other candidates lost 0, 0, "
+               "0, 0, 0, 0 and 3 of the 80 pushes, 0-3 off the band (long() with the same seed: its pick lost 0 of "
+               "80); trained in 1,614 s (rollouts 1,068 s, updates 546 s), the rule 373 s", commit="f07820f72503"),
     _long_rule(_LONGFALL[0] + ", seed 1", _LONGFALL[1] + "; seed=1", _LONGFALL[2], seed=1,
                walk_falls=0, walk_vx_min_mps=0.509, walk_vx_max_mps=0.511, push_falls=0, push_met_bar=80,
                notes="picked: 7.0 million steps (heading drift 3.8 deg on these walks); the other candidates lost "

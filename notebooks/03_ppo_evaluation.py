@@ -345,6 +345,12 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # ablation table below are their picks; `chosen()` with the
 # same seed lost 2–6 of the 80 at the same candidates (the candidate table above, recipe `chosen`,
 # which also holds the screened runs' candidates on the evaluation seeds).
+#
+# The last three rows are `rl.longfall()`: `long()`'s 7.5 million steps with `fallpenalty()`'s
+# fall cost, trained with seeds 0, 1 and 2. Its picks lost 0, 0 and 1 of the 80 tuning pushes
+# (`long()`'s 0, 3 and 6). In the table of every policy above, its rows (`ppo_longfall`, `_s1`,
+# `_s2`) are the first recipe whose three seeds all meet the walk and push bars on the evaluation
+# seeds (0, 0 and 1 of 40 pushes fell). Seed 1 drifts 3.5° over a 60 s walk, over the 3° bar.
 
 # %%
 screened = ablations.read("ppo_recipe")

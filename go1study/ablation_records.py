@@ -145,17 +145,18 @@ PPO_RECIPE += [
 
 # Presets judged by the checkpoint rule's own trials on tuning seeds (go1study.checkpoints.choose),
 # candidate by candidate; the row holds the candidate the rule picked.
-_RULE = ("trained with `python -m go1study.rl train --preset {preset} --seed {seed}` alone on 2 cores, "
+_RULE = ("trained with `python -m go1study.rl train --preset {preset} --seed {seed}` {load}, "
          "{steps} steps; the checkpoint rule's trials (go1study.checkpoints.choose) on every candidate: 5 walks "
          "of 60 s (tuning seeds 0-4, 0.5 m/s, flat) and 80 pushes (150 N x 0.2 s, 4 directions x tuning seeds "
          "0-19) with the mean action")
 
 
-def _rule(variant, changed, preset, *, seed=0, steps=3_751_936, **values):
-    changed += "; checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)"  # rl.LATE_CHECKPOINTS, every screened preset's
-    return {"variant": variant, "changed_fields": changed, "total_timesteps": steps, "seed": seed,
+def _rule(variant, changed, preset, *, seed=0, steps=3_751_936,
+          candidates="checkpoint_timesteps=(3e6, 3.25e6, 3.5e6)", load="alone on 2 cores", **values):
+    """A screened preset's pick; ``candidates`` defaults to rl.LATE_CHECKPOINTS, every screened preset's."""
+    return {"variant": variant, "changed_fields": f"{changed}; {candidates}", "total_timesteps": steps, "seed": seed,
             "action": "mean", "walks_n": 5, "push_n": 80, "chosen": False,
-            "source": _RULE.format(preset=preset, seed=seed, steps=f"{steps:,}"), **values}
+            "source": _RULE.format(preset=preset, seed=seed, steps=f"{steps:,}", load=load), **values}
 
 
 PPO_RECIPE += [
@@ -223,36 +224,35 @@ PPO_RECIPE += [
 ]
 
 
-def _long_rule(variant, changed, preset, *, seed, alone=True, **values):
-    """A row of a preset with :func:`go1study.rl.long`'s length and candidates, judged by the rule."""
-    row = _rule(variant, changed, preset, seed=seed, steps=7_503_872, **values)
-    if not alone:
-        row["source"] = row["source"].replace(" alone on 2 cores", " on 2 cores, other jobs beside it")
-    row["changed_fields"] = changed + "; total_timesteps=7500000; checkpoint_timesteps=(4e6, 4.5e6, ..., 7e6)"
-    return row
+def _longfall(seed, **values):
+    """A row of rl.longfall(): rl.long()'s length and candidates with a fall costing 300."""
+    variant = "heading penalty, a fall costing 300, 7.5 million steps (rl.longfall())"
+    changed = "env.reward.heading=-20; env.reward.termination=-300"
+    if seed:
+        variant, changed = f"{variant}, seed {seed}", f"{changed}; seed={seed}"
+    return _rule(variant, changed, "longfall", seed=seed, steps=7_503_872,
+                 candidates="total_timesteps=7500000; checkpoint_timesteps=(4e6, 4.5e6, ..., 7e6)", **values)
 
 
-_LONGFALL = ("heading penalty, a fall costing 300, 7.5 million steps (rl.longfall())",
-             "env.reward.heading=-20; env.reward.termination=-300", "longfall")
 PPO_RECIPE += [
-    _long_rule(_LONGFALL[0], _LONGFALL[1], _LONGFALL[2], seed=0,
-               walk_falls=0, walk_vx_min_mps=0.523, walk_vx_max_mps=0.524, push_falls=0, push_met_bar=80,
-               notes="picked: the final 7.5 million steps (heading drift 0.5 deg); the other candidates lost 0, 0, "
-               "0, 0, 0, 0 and 3 of the 80 pushes, 0-3 off the band (long() with the same seed: its pick lost 0 of "
-               "80); trained in 1,614 s (rollouts 1,068 s, updates 546 s), the rule 373 s", commit="f07820f72503"),
-    _long_rule(_LONGFALL[0] + ", seed 1", _LONGFALL[1] + "; seed=1", _LONGFALL[2], seed=1,
-               walk_falls=0, walk_vx_min_mps=0.509, walk_vx_max_mps=0.511, push_falls=0, push_met_bar=80,
-               notes="picked: 7.0 million steps (heading drift 3.8 deg on these walks); the other candidates lost "
-               "0, 0, 0, 1, 5, 1 and 0 of the 80 pushes, 0-29 off the band (long() with the same seed: its pick "
-               "lost 3 of 80); on the evaluation seeds (data/ablations/ppo_checkpoints.csv) no candidate fell in a "
-               "push and the pick lost none of 40, none off the band, drift 3.5 deg; trained in 1,616 s (rollouts "
-               "1,073 s, updates 543 s), the rule 366 s", commit="f07820f72503"),
-    _long_rule(_LONGFALL[0] + ", seed 2", _LONGFALL[1] + "; seed=2", _LONGFALL[2], seed=2, alone=False,
-               walk_falls=0, walk_vx_min_mps=0.495, walk_vx_max_mps=0.498, push_falls=1, push_met_bar=79,
-               notes="picked: 7.0 million steps (heading drift 0.5 deg); the other candidates lost 1, 1, 3, 0, 8, "
-               "10 and 12 of the 80 pushes (long() with the same seed: its pick lost 6 of 80); trained in 2,308 s "
-               "with the test suite sharing the cores for about 17 minutes (rollouts 1,592 s, updates 715 s), "
-               "the rule 345 s", commit="f07820f72503"),
+    _longfall(0,
+              walk_falls=0, walk_vx_min_mps=0.523, walk_vx_max_mps=0.524, push_falls=0, push_met_bar=80,
+              notes="picked: the final 7.5 million steps (heading drift 0.5 deg); the other candidates lost 0, 0, "
+              "0, 0, 0, 0 and 3 of the 80 pushes, 0-3 off the band (long() with the same seed: its pick lost 0 of "
+              "80); trained in 1,614 s (rollouts 1,068 s, updates 546 s), the rule 373 s", commit="f07820f72503"),
+    _longfall(1,
+              walk_falls=0, walk_vx_min_mps=0.509, walk_vx_max_mps=0.511, push_falls=0, push_met_bar=80,
+              notes="picked: 7.0 million steps (heading drift 3.8 deg on these walks); the other candidates lost "
+              "0, 0, 0, 1, 5, 1 and 0 of the 80 pushes, 0-29 off the band (long() with the same seed: its pick "
+              "lost 3 of 80); on the evaluation seeds (data/ablations/ppo_checkpoints.csv) no candidate fell in a "
+              "push and the pick lost none of 40, none off the band, drift 3.5 deg; trained in 1,616 s (rollouts "
+              "1,073 s, updates 543 s), the rule 366 s", commit="f07820f72503"),
+    _longfall(2, load="on 2 cores, other jobs beside it",
+              walk_falls=0, walk_vx_min_mps=0.495, walk_vx_max_mps=0.498, push_falls=1, push_met_bar=79,
+              notes="picked: 7.0 million steps (heading drift 0.5 deg); the other candidates lost 1, 1, 3, 0, 8, "
+              "10 and 12 of the 80 pushes (long() with the same seed: its pick lost 6 of 80); trained in 2,308 s "
+              "with the test suite sharing the cores for about 17 minutes (rollouts 1,592 s, updates 715 s), "
+              "the rule 345 s", commit="f07820f72503"),
 ]
 
 # --------------------------------------------------------------------------------------

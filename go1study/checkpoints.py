@@ -67,19 +67,26 @@ def default_config() -> ChoiceConfig:
     return fastmode.pick(ChoiceConfig(), ChoiceConfig.fast())
 
 
-def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: float = 0.05) -> pd.DataFrame:
+def rank(scores: pd.DataFrame, command_vx_mps: float = 0.5, vx_tolerance_mps: float = 0.05,
+         drift_limit_deg: float | None = None) -> pd.DataFrame:
     """``scores`` (one row per candidate: ``timesteps``, ``walk_falls``, ``walk_vx_min_mps``,
-    ``walk_vx_max_mps``, ``push_falls``, ``push_missed``: pushes not meeting the bar, falls included)
-    best first, with ``walks_ok``, ``push_penalty`` and ``rank`` columns.
+    ``walk_vx_max_mps``, ``heading_drift_deg``, ``push_falls``, ``push_missed``: pushes not meeting
+    the bar, falls included) best first, with ``walks_ok``, ``push_penalty`` and ``rank`` columns.
 
-    The rule: candidates whose walks all stand and keep mean vx within ``vx_tolerance_mps`` of the
-    command come first; then the lower ``push_penalty``, the pushes that missed the push bar (a
-    fall, or vx not back in the band in time) with each fall counted once more, since the bar
-    allows half as many falls as misses; then fewer falls; then the later checkpoint (more training).
+    The rule: candidates whose walks meet the walk bars come first: all stand, mean vx within
+    ``vx_tolerance_mps`` of the command, and mean absolute heading drift under ``drift_limit_deg``
+    (the heading bar, :data:`go1study.experiments.policies.HEADING_DRIFT_BAR_DEG`); then the lower
+    ``push_penalty``, the pushes that missed the push bar (a fall, or vx not back in the band in
+    time) with each fall counted once more, since the bar allows half as many falls as misses; then
+    fewer falls; then the later checkpoint (more training).
     """
+    from go1study.experiments.policies import HEADING_DRIFT_BAR_DEG
+
+    drift_limit_deg = HEADING_DRIFT_BAR_DEG if drift_limit_deg is None else drift_limit_deg
     s = scores.copy()
     s["walks_ok"] = (s["walk_falls"] == 0) & ((s["walk_vx_min_mps"] - command_vx_mps).abs() <= vx_tolerance_mps) \
-        & ((s["walk_vx_max_mps"] - command_vx_mps).abs() <= vx_tolerance_mps)
+        & ((s["walk_vx_max_mps"] - command_vx_mps).abs() <= vx_tolerance_mps) \
+        & (s["heading_drift_deg"].abs() < drift_limit_deg)
     s["push_penalty"] = push_penalty(s["push_missed"], s["push_falls"])
     s = s.sort_values(["walks_ok", "push_penalty", "push_falls", "timesteps"],
                       ascending=[False, True, True, False], kind="mergesort").reset_index(drop=True)
@@ -158,10 +165,13 @@ def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=Non
                 choice_wall_s=time.perf_counter() - t0,
                 choice_seeds={"push": list(cfg.push_seeds), "walk": list(cfg.walk_seeds)})
     atomic_write_text(meta_path, json.dumps(meta, indent=2))
+    from go1study.experiments.policies import HEADING_DRIFT_BAR_DEG
+
     atomic_write_text(run / rl.POLICY_FILES["evaluation"], json.dumps({
         "deterministic": True,
-        "why": "The recipe's checkpoint rule (go1study.checkpoints.rank), fixed before the run: of the saved "
-               "candidates, the one whose walks on tuning seeds stand with mean vx in 0.5 +/- 0.05 m/s, then the "
+        "why": "The recipe's checkpoint rule (go1study.checkpoints.rank): of the saved candidates, the one "
+               "whose walks on tuning seeds stand with mean vx in 0.5 +/- 0.05 m/s and a mean heading drift under "
+               f"{HEADING_DRIFT_BAR_DEG:g} deg, then the "
                "fewest 150 N pushes of tuning seeds missing the push bar (falls counted twice); the mean action."},
         indent=2))
     atomic_write_csv(run / CHOICE_FILE, ranked)

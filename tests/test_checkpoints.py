@@ -33,7 +33,8 @@ def test_training_saves_a_policy_folder_at_each_checkpoint(run):
 
 def _scores(**cols):
     base = {"candidate": ["a", "b", "c"], "timesteps": [1, 2, 3], "walk_falls": [0, 0, 0],
-            "walk_vx_min_mps": [0.5] * 3, "walk_vx_max_mps": [0.5] * 3, "push_falls": [0, 0, 0],
+            "walk_vx_min_mps": [0.5] * 3, "walk_vx_max_mps": [0.5] * 3, "heading_drift_deg": [0.5] * 3,
+            "push_falls": [0, 0, 0],
             "push_missed": [0, 0, 0]}
     return pd.DataFrame({**base, **cols})
 
@@ -47,6 +48,8 @@ def _scores(**cols):
     ({"push_falls": [0, 3, 3], "push_missed": [0, 3, 3], "walk_falls": [1, 0, 0]}, "c"),  # a walk fell
     ({"push_falls": [0, 3, 3], "push_missed": [0, 3, 3], "walk_vx_min_mps": [0.44, 0.5, 0.5]}, "c"),  # too slow
     ({"push_falls": [3, 0, 2], "push_missed": [3, 0, 2], "walk_vx_max_mps": [0.5, 0.56, 0.5]}, "c"),  # too fast
+    ({"heading_drift_deg": [0.5, 2.9, 3.1]}, "b"),  # the latest turns too far
+    ({"heading_drift_deg": [0.5, 3.0, -3.8]}, "a"),  # 3 deg is over the bar, in either direction
 ])
 def test_rank_prefers_walks_in_the_band_then_fewer_pushes_missing_the_bar_then_later(cols, best):
     ranked = checkpoints.rank(_scores(**cols))

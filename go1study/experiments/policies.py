@@ -36,6 +36,8 @@ COLUMNS = ["recipe", "policy_seed", "policy", "condition", "seed", "failed", "fa
            "mean_vx_mps", "vx_rms_error_mps", "vy_variance", "distance_m", "heading_drift_deg", "lateral_drift_m",
            "push_start_s",
            "settling_time_s", "met_push_bar", "realtime_factor", "trial_key"]
+#: The heading bar: the mean absolute heading change of a policy's 60 s walks stays under this (degrees).
+HEADING_DRIFT_BAR_DEG = 3.0
 
 
 def recipe_of(policy_dir: str | Path) -> str:
@@ -109,7 +111,7 @@ def run_trials(specs: Sequence[ControllerSpec], conditions: Iterable[str], seeds
 def bars(table: pd.DataFrame) -> pd.DataFrame:
     """Each policy against the RL bars: walks without a fall and with mean vx in 0.5 ± 0.05 m/s;
     at most 1 push fall and all but 2 pushes back in the band within 2 s (1 and 38 of the 40);
-    the mean absolute heading drift of the walks (bar: under 3°)."""
+    the mean absolute heading drift of the walks (bar: under :data:`HEADING_DRIFT_BAR_DEG`)."""
     out = []
     for (recipe, pseed, policy), g in table.groupby(["recipe", "policy_seed", "policy"], dropna=False):
         walks, pushes = g[g["condition"] == "flat_60s"], g[g["condition"].str.startswith("push_")]
@@ -124,6 +126,7 @@ def bars(table: pd.DataFrame) -> pd.DataFrame:
             "push_bar": bool(len(pushes) and pushes["failed"].sum() <= 1
                              and pushes["met_push_bar"].astype(bool).sum() >= len(pushes) - 2),
             "heading_drift_deg": float(walks["heading_drift_deg"].abs().mean()) if len(walks) else np.nan,
+            "heading_bar": bool(len(walks) and walks["heading_drift_deg"].abs().mean() < HEADING_DRIFT_BAR_DEG),
         })
     return pd.DataFrame(out)
 

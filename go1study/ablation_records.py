@@ -241,12 +241,13 @@ PPO_RECIPE += [
               "0, 0, 0, 0 and 3 of the 80 pushes, 0-3 off the band (long() with the same seed: its pick lost 0 of "
               "80); trained in 1,614 s (rollouts 1,068 s, updates 546 s), the rule 373 s", commit="f07820f72503"),
     _longfall(1,
-              walk_falls=0, walk_vx_min_mps=0.509, walk_vx_max_mps=0.511, push_falls=0, push_met_bar=80,
-              notes="picked: 7.0 million steps (heading drift 3.8 deg on these walks); the other candidates lost "
-              "0, 0, 0, 1, 5, 1 and 0 of the 80 pushes, 0-29 off the band (long() with the same seed: its pick "
-              "lost 3 of 80); on the evaluation seeds (data/ablations/ppo_checkpoints.csv) no candidate fell in a "
-              "push and the pick lost none of 40, none off the band, drift 3.5 deg; trained in 1,616 s (rollouts "
-              "1,073 s, updates 543 s), the rule 366 s", commit="f07820f72503"),
+              walk_falls=0, walk_vx_min_mps=0.524, walk_vx_max_mps=0.525, push_falls=0, push_met_bar=80,
+              notes="picked: 6.0 million steps (heading drift 2.4 deg on these walks); the rule before its heading "
+              "gate picked 7.0 million steps (drift 3.8 deg; on the evaluation seeds 3.5 deg, over the bar); the "
+              "other candidates lost 0, 0, 0, 1, 5, 1 and 0 of the 80 pushes, 0-29 off the band (long() with the "
+              "same seed: its pick lost 3 of 80); on the evaluation seeds (data/ablations/ppo_checkpoints.csv) no "
+              "candidate fell in a push and the pick lost none of 40, none off the band, drift 2.7 deg; trained in "
+              "1,616 s (rollouts 1,073 s, updates 543 s), the rule 366 s", commit="d2add7f4bfa7"),
     _longfall(2, load="on 2 cores, other jobs beside it",
               walk_falls=0, walk_vx_min_mps=0.495, walk_vx_max_mps=0.498, push_falls=1, push_met_bar=79,
               notes="picked: 7.0 million steps (heading drift 0.5 deg); the other candidates lost 1, 1, 3, 0, 8, "

@@ -226,17 +226,40 @@ def penalty_rates(table: pd.DataFrame) -> pd.DataFrame:
     return t
 
 
-def transfer_agreement(table: pd.DataFrame, *, n_resamples: int = 2000, seed: int = 0) -> dict:
+def picks(table: pd.DataFrame, **rule) -> pd.DataFrame:
+    """The candidate :func:`rank` picks for each run of :func:`transfer`'s table from its tuning
+    scores, with that candidate's evaluation columns: one row per (recipe, training seed).
+    ``rule`` goes to :func:`rank` (``drift_limit_deg=float("inf")`` is the rule without its heading
+    gate), so two rules' picks compare without rerunning a trial."""
+    tuning = {f"tuning_{c}": c for c in _SCORES}
+    out = []
+    for _, run in table.groupby(["recipe", "policy_seed"], sort=True):
+        best = rank(run.rename(columns=tuning), **rule).iloc[0]
+        out.append(run[run["candidate"] == best["candidate"]].iloc[0])
+    return pd.DataFrame(out).reset_index(drop=True)
+
+
+#: What :func:`transfer_agreement` can compare, as the column suffix of each side of the table.
+AGREEMENT_MEASURES = {"push_penalty": "penalty_per_push", "heading_drift": "heading_drift_deg"}
+
+
+def transfer_agreement(table: pd.DataFrame, *, measure: str = "push_penalty", n_resamples: int = 2000,
+                       seed: int = 0) -> dict:
     """How well the tuning seeds rank the candidates as the evaluation seeds do: Spearman's rank
-    correlation of the two penalties per push over every candidate of :func:`transfer`'s table,
-    with its p-value (``scipy.stats.spearmanr``) and a paired bootstrap 95 %
-    interval (``scipy.stats.bootstrap``, candidates resampled). A candidate two runs share (a
-    longer run of a recipe repeats a shorter one step for step) counts once."""
+    correlation of one ``measure`` (the penalty per push, or the walks' mean absolute heading
+    drift) on the two sets of seeds over every candidate of :func:`transfer`'s table, with its
+    p-value (``scipy.stats.spearmanr``) and a paired bootstrap 95 % interval
+    (``scipy.stats.bootstrap``, candidates resampled). A candidate two runs share (a longer run of
+    a recipe repeats a shorter one step for step) counts once."""
     from scipy import stats
 
-    t = penalty_rates(table).drop_duplicates(["policy_seed", "timesteps", "tuning_penalty_per_push",
-                                              "evaluation_penalty_per_push"])
-    x, y = t["tuning_penalty_per_push"].to_numpy(), t["evaluation_penalty_per_push"].to_numpy()
+    from go1study._validate import check_choice
+
+    check_choice("measure", measure, tuple(AGREEMENT_MEASURES))
+    tx, ty = (f"{side}_{AGREEMENT_MEASURES[measure]}" for side in ("tuning", "evaluation"))
+    t = penalty_rates(table) if measure == "push_penalty" else table
+    t = t.drop_duplicates(["policy_seed", "timesteps", tx, ty])
+    x, y = t[tx].abs().to_numpy(), t[ty].abs().to_numpy()
     if len(x) < 3:
         raise ValueError(f"transfer_agreement needs at least 3 candidates, got {len(x)}")
     res = stats.spearmanr(x, y)
@@ -244,7 +267,7 @@ def transfer_agreement(table: pd.DataFrame, *, n_resamples: int = 2000, seed: in
         warnings.simplefilter("ignore", (stats.ConstantInputWarning, stats.DegenerateDataWarning))
         ci = stats.bootstrap((x, y), lambda a, b: stats.spearmanr(a, b).statistic, paired=True, vectorized=False,
                              n_resamples=n_resamples, random_state=seed, method="percentile").confidence_interval
-    return {"test": "Spearman rank correlation", "n": len(x), "rho": float(res.statistic),
+    return {"test": "Spearman rank correlation", "measure": measure, "n": len(x), "rho": float(res.statistic),
             "p_value": float(res.pvalue), "ci95_low": float(ci.low), "ci95_high": float(ci.high)}
 
 

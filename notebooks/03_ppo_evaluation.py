@@ -315,7 +315,7 @@ axes[1].set(xlabel="training steps (millions)", ylabel="share of evaluation push
             title="push falls against training length")
 axes[1].legend(fontsize=8)
 fig.tight_layout()
-pd.Series(checkpoints.transfer_agreement(transfer))
+pd.DataFrame([checkpoints.transfer_agreement(transfer, measure=m) for m in checkpoints.AGREEMENT_MEASURES])
 
 # %% [markdown]
 # What the table shows, read from it: the ranking on the tuning seeds carries over (the rank
@@ -350,7 +350,31 @@ pd.Series(checkpoints.transfer_agreement(transfer))
 # fall cost, trained with seeds 0, 1 and 2. Its picks lost 0, 0 and 1 of the 80 tuning pushes
 # (`long()`'s 0, 3 and 6). In the table of every policy above, its rows (`ppo_longfall`, `_s1`,
 # `_s2`) are the first recipe whose three seeds all meet the walk and push bars on the evaluation
-# seeds (0, 0 and 1 of 40 pushes fell). Seed 1 drifts 3.5° over a 60 s walk, over the 3° bar.
+# seeds (0, 0 and 1 of 40 pushes fell).
+#
+# The rule's first version gated on the walk bars' falls and speed only, and picked 7.0 million
+# steps for seed 1, which drifts 3.5° over a 60 s evaluation walk, over the 3° heading bar. The
+# rule now gates on the heading bar too (`checkpoints.rank`, on the tuning walks' mean absolute
+# drift). That change was made after seed 1's drift was seen, so the cells below check it on
+# every run of the candidate table rather than on seed 1 alone: how well the tuning walks' drift
+# ranks the candidates as the evaluation walks' does, and which runs' picks the gate changes.
+
+# %%
+_cols = ["recipe", "policy_seed", "candidate", "tuning_heading_drift_deg", "evaluation_heading_drift_deg",
+         "evaluation_push_falls", "evaluation_push_missed"]
+gated = checkpoints.picks(transfer)[_cols].merge(
+    checkpoints.picks(transfer, drift_limit_deg=float("inf"))[_cols], on=["recipe", "policy_seed"],
+    suffixes=("", "_without_gate"))
+gated[gated["candidate"] != gated["candidate_without_gate"]]
+
+# %% [markdown]
+# Read from the two tables above: over the 94 candidates, the tuning walks' drift ranks them as
+# the evaluation walks' does (ρ 0.96, interval 0.92–0.97), as closely as the push penalty (ρ 0.97).
+# The gate changes the pick of 2 of the 16 runs. For `longfall` seed 1 it trades a 3.5° drift
+# for 2.7° at no cost in pushes (0 of 40 fell either way). For `softheading` seed 1, a screened
+# recipe, it trades 4.0° for 1.7° at a large cost (16 of 40 pushes fell instead of 4): the gate
+# ranks a candidate that walks straight above one that survives more pushes, and that run had no
+# candidate that did both. Neither pick of that run meets every bar.
 
 # %%
 screened = ablations.read("ppo_recipe")

@@ -175,6 +175,29 @@ def test_transfer_agreement_tells_a_ranking_that_carries_from_one_that_does_not(
     assert checkpoints.transfer_agreement(pd.concat([twice, twice.iloc[:2]]))["n"] == 4
 
 
+def test_transfer_agreement_compares_heading_drift_by_its_size_on_either_side():
+    t = _transfer_table([1, 2, 3, 4, 5], [1, 2, 3, 4, 5])
+    t["tuning_heading_drift_deg"] = [0.5, -1.0, 2.0, -3.0, 4.0]  # signs differ: the size is the drift
+    t["evaluation_heading_drift_deg"] = [0.4, 1.1, -2.2, 2.9, 4.5]
+    drift = checkpoints.transfer_agreement(t, measure="heading_drift")
+    assert drift["rho"] == pytest.approx(1.0) and drift["measure"] == "heading_drift"
+    t["evaluation_heading_drift_deg"] = [4.5, 2.9, 2.2, 1.1, 0.4]
+    assert checkpoints.transfer_agreement(t, measure="heading_drift")["rho"] == pytest.approx(-1.0)
+    with pytest.raises(ValueError, match=r"measure must be one of \['push_penalty', 'heading_drift'\], got 'vx'"):
+        checkpoints.transfer_agreement(t, measure="vx")
+
+
+def test_picks_applies_a_rule_to_each_run_of_the_transfer_table():
+    t = _transfer_table([0, 0, 0], [0, 0, 0])
+    t = pd.concat([t, t.assign(policy_seed=1)], ignore_index=True).assign(recipe="r")
+    for side in ("tuning", "evaluation"):
+        t[f"{side}_walk_falls"], t[f"{side}_walk_vx_min_mps"], t[f"{side}_walk_vx_max_mps"] = 0, 0.5, 0.5
+    t["tuning_heading_drift_deg"] = [0.5, 1.0, 3.5, 0.5, 0.5, 0.5]
+    gated = checkpoints.picks(t)
+    assert list(gated["candidate"]) == ["c1", "c2"]  # seed 0's latest turns too far; seed 1 keeps its latest
+    assert list(checkpoints.picks(t, drift_limit_deg=float("inf"))["candidate"]) == ["c2", "c2"]
+
+
 def test_every_folder_of_a_run_records_the_commit_it_started_with(tmp_path, monkeypatch):
     import itertools
 

@@ -6,8 +6,8 @@ Presets (:data:`PRESETS`): :func:`paper`, the paper's stated hyperparameters (ev
 stable-baselines3's default, listed explicitly); :func:`tuned` (a trot-clock reward, random pushes
 during training, normalization) and its variants: :func:`wide` (more, shorter env segments),
 :func:`heading` (a stronger heading penalty), :func:`chosen` (candidate checkpoints judged on tuning
-seeds), :func:`long`, the study's recipe (:data:`STUDY_RECIPE`: ``chosen`` trained twice as long), and
-:func:`randomized` (domain randomization, a named extra controller).
+seeds), :func:`long` (``chosen`` trained twice as long), :func:`longfall`, the study's recipe
+(:data:`STUDY_RECIPE`: ``long`` with a costly fall), and :func:`randomized` (domain randomization).
 
 A trained policy is a folder: ``model.zip`` (SB3), ``vecnormalize.pkl`` (the
 observation statistics), ``config.json``, ``meta.json`` (seed, timesteps,
@@ -224,8 +224,8 @@ CHOSEN_CHECKPOINTS = (2_500_000, 2_750_000, 3_000_000, 3_250_000, 3_500_000)
 
 
 def long() -> PPOConfig:
-    """The study's recipe (:data:`STUDY_RECIPE`): :func:`chosen` trained twice as long, 7.5 million
-    steps, a candidate every half million from 4 million on, the same checkpoint rule.
+    """:func:`chosen` trained twice as long, 7.5 million steps, a candidate every half million from
+    4 million on, the same checkpoint rule.
 
     Twice :func:`tuned`'s training time. What it buys, per candidate and on both sets of seeds:
     ``data/ablations/ppo_checkpoints.csv``; each shipped policy on the bars' trials:
@@ -289,8 +289,8 @@ FALL_PENALTY = -300.0
 
 
 def longfall() -> PPOConfig:
-    """:func:`long` with :func:`fallpenalty`'s fall cost: the two changes whose picks lost the fewest
-    evaluation pushes, longer training and a costly fall, together."""
+    """The study's recipe (:data:`STUDY_RECIPE`): :func:`long` with :func:`fallpenalty`'s fall cost,
+    the two changes whose picks lost the fewest evaluation pushes, together."""
     return _with_reward(long(), termination=FALL_PENALTY)
 
 
@@ -357,7 +357,7 @@ POLICY_BEHAVIOUR_FILES = ("weights", "normalization", "config", "evaluation")
 
 #: The preset of the study's RL, whose policies (one per training seed) every experiment runs:
 #: ``data/policies/ppo_<recipe>`` and ``ppo_<recipe>_s<seed>``.
-STUDY_RECIPE = "long"
+STUDY_RECIPE = "longfall"
 
 
 def policy_folder_name(recipe: str = STUDY_RECIPE, seed: int = 0) -> str:

@@ -15,18 +15,19 @@
 #
 # **What you will learn.** How the RL side of the study is trained: PPO from stable-baselines3 on
 # the env of notebook 01, with named presets — `rl.paper()`, the hyperparameters the paper
-# states; `rl.tuned()`, what trains a walking, push-robust policy here; and `rl.long()`, the
-# study's recipe (`rl.STUDY_RECIPE`): `rl.tuned()` with a stronger heading penalty, trained twice
-# as long, with candidate checkpoints judged on tuning seeds by a rule fixed in advance — the
+# states; `rl.tuned()`, what trains a walking, push-robust policy here; and `rl.longfall()`, the
+# study's recipe (`rl.STUDY_RECIPE`): `rl.tuned()` with a stronger heading penalty and a costly
+# fall, trained twice as long, with candidate checkpoints judged on tuning seeds by a rule — the
 # reward terms that decide the gait, the training loop and its learning curves. Notebook 03
 # evaluates the policies through the same closed loop as the MPC.
 #
-# **How long it takes.** By default the notebook reads the shipped policy (`data/policies/ppo_long`)
-# and takes seconds. With `RETRAIN = True` it retrains two presets from scratch on a 2-core
-# machine: `rl.long()` (7.5 million steps, its envs stepped and its policy run on both cores)
-# takes about 18 minutes alone (its `meta.json` below records the shipped policy's own time),
-# and the checkpoint rule's trials on tuning seeds about 9 minutes more; `rl.paper()` (1 million
-# steps, one env, so many small updates) about 17 minutes: **about 45 minutes**. A folder that
+# **How long it takes.** By default the notebook reads the shipped policy
+# (`data/policies/ppo_longfall`) and takes seconds. With `RETRAIN = True` it retrains two presets
+# from scratch on a 2-core machine: `rl.longfall()` (7.5 million steps, its envs stepped and its
+# policy run on both cores) takes about 27 minutes alone (its `meta.json` below records the
+# shipped policy's own time), and the checkpoint rule's trials on tuning seeds about 6 minutes
+# more; `rl.paper()` (1 million steps, one env, so many small updates) about 17 minutes:
+# **about 50 minutes**. A folder that
 # already holds a policy trained with the same config is reused. Fast mode (`GO1STUDY_FAST=1`)
 # trains `rl.fast()`, 2 048 steps on 2 envs: seconds.
 
@@ -38,7 +39,7 @@ from go1study import fastmode, rl
 RETRAIN = fastmode.pick(False, True)
 #: The presets trained when RETRAIN is set, by name (rl.PRESETS has the others: rl.heading(), a
 #: stronger heading penalty, and rl.randomized(), the domain-randomized recipe of notebook 11).
-TRAIN_PRESETS = fastmode.pick({"long": rl.long(), "paper": rl.paper()}, {"fast": rl.fast()})
+TRAIN_PRESETS = fastmode.pick({"longfall": rl.longfall(), "paper": rl.paper()}, {"fast": rl.fast()})
 
 # %%
 import dataclasses
@@ -62,8 +63,8 @@ TRAIN_ROOT = fastmode.pick(paths.output_dir() / "policies", paths.cache_dir() / 
 #
 # One frozen dataclass, `rl.PPOConfig`, holds everything that defines a training run. The paper
 # states four PPO settings (learning rate, rollout length, clip range, timesteps) and MlpPolicy;
-# `rl.paper()` keeps stable-baselines3's defaults for the rest. `rl.tuned()` and `rl.long()` are
-# ours, and the last column is what the shipped policy in `data/policies/ppo_long` was trained with
+# `rl.paper()` keeps stable-baselines3's defaults for the rest. `rl.tuned()` and `rl.longfall()`
+# are ours, and the last column is what the shipped policy in `data/policies/ppo_longfall` was trained with
 # (read from its `config.json`).
 
 # %%
@@ -76,7 +77,7 @@ pd.DataFrame({
     "stated by the paper": ["yes" if f in PAPER_STATES else "no (SB3 default)" for f in fields],
     "rl.paper()": [getattr(rl.paper(), f) for f in fields],
     "rl.tuned()": [getattr(rl.tuned(), f) for f in fields],
-    "rl.long()": [getattr(rl.long(), f) for f in fields],
+    "rl.longfall()": [getattr(rl.longfall(), f) for f in fields],
     "shipped policy": [getattr(shipped_cfg, f) for f in fields],
     "doc": [docs[f] for f in fields],
 }, dtype=object)
@@ -110,8 +111,8 @@ pd.DataFrame(env_rows).set_index("preset").T
 # half, unloaded in the swing half). The feet follow the same 2 Hz clock the planner's gait cost
 # uses, and the policy sees the clock in its observation. Negative terms penalize vertical
 # bouncing, tilting, crouching, heading drift, torque, jerky actions and straying from the home
-# pose. The values of the shipped policy, of `rl.tuned()` (`rl.long()` raises only the heading
-# penalty, from -1 to -20) and what each term measures:
+# pose. The values of the shipped policy, of `rl.tuned()` (`rl.longfall()` raises the heading
+# penalty from -1 to -20 and the cost of a fall from 2 to 300) and what each term measures:
 
 # %%
 reward = configdoc.config_table(shipped_cfg.env.reward).rename(columns={"value": "shipped policy"})
@@ -125,9 +126,9 @@ reward
 # self-describing folder: `model.zip` (the SB3 model), `vecnormalize.pkl` (observation
 # statistics, needed to run the policy), `config.json`, `meta.json` (seed, timesteps, wall time,
 # versions, git commit) and `learning_curve.csv` (one row per rollout); `rl.POLICY_FILES` lists
-# them. The same from a shell: `python -m go1study.rl train --preset long --out DIR`.
+# them. The same from a shell: `python -m go1study.rl train --preset longfall --out DIR`.
 #
-# A config with `checkpoint_timesteps` (as `rl.long()`) also saves a full policy folder at each of
+# A config with `checkpoint_timesteps` (as `rl.longfall()`) also saves a full policy folder at each of
 # those steps under `DIR/checkpoints/`; `checkpoints.choose(DIR)` then runs every candidate on walks
 # and pushes of tuning seeds and keeps the best by the rule of notebook 03 (the shell command runs
 # it after training).

@@ -31,7 +31,7 @@
 from go1study import experiments, fastmode, reliability, rl, seeds, tuning
 from go1study.experiments import policies
 
-#: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_long).
+#: The policy evaluated (a folder written by rl.train; default: the shipped data/policies/ppo_longfall).
 POLICY_DIR = rl.default_policy_dir()
 #: The standardized walks: evaluation seeds, length and start-up left out of the statistics.
 WALKS = fastmode.pick(experiments.WalkStudyConfig.paper(), experiments.WalkStudyConfig.fast())
@@ -146,14 +146,15 @@ push_table.groupby(["controller", "direction"], sort=False).agg(
 # command within 2 s in at least 38; the heading drifts less than 3° over a walk on average. In
 # full mode the table is `data/results/rl_policies.csv` (also written by
 # `python -m go1study.experiments.policies`; `--merge --policies DIR,...` adds new folders without
-# rerunning the others). The study's recipe is `long` (`rl.long()`, `rl.STUDY_RECIPE`); beside it
-# stand the recipes it grew from, each with its own training seeds: `tuned` (`rl.tuned()`, the base
-# and the study's recipe before `long`), `heading` (`rl.heading()`: `tuned` with a heading penalty
+# rerunning the others). The study's recipe is `longfall` (`rl.longfall()`, `rl.STUDY_RECIPE`);
+# beside it stand the recipes it grew from, each with its own training seeds: `tuned` (`rl.tuned()`,
+# the base and the study's first recipe), `heading` (`rl.heading()`: `tuned` with a heading penalty
 # 20 times stronger, against the drift every `tuned` policy shows), `wide` (`rl.wide()`: `tuned`
 # with each rollout collected from 32 envs × 128 steps and the policy update on both cores;
 # `benchmarks/bench_train.py`) and `randomized` (`rl.randomized()`: trained on drawn physics and
 # ground, the subject of notebook 11). `long` is `heading` trained for 7.5 million instead of 3.75
-# million steps, with its checkpoint chosen on tuning seeds (below). Every policy also walks 20 s on
+# million steps, with its checkpoint chosen on tuning seeds (below), and the study's recipe before
+# `longfall`, which is `long` with a fall costing 300 instead of 2. Every policy also walks 20 s on
 # the slippery floor and on uneven ground; the bars read the flat walks and the pushes only.
 
 # %%

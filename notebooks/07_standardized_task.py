@@ -60,8 +60,8 @@ PAPER = experiments.PAPER
 # A controller is named by a serializable `ControllerSpec`: `experiments.ppo(folder)` loads a shipped
 # policy, `experiments.mpc(planner)` runs predictive sampling with the planner settings below.
 # `experiments.study_controllers` gives the RL side as the three shipped policies of the study's
-# recipe (`rl.long()` trained with seeds 0, 1 and 2, `data/policies/ppo_long`, `ppo_long_s1`,
-# `ppo_long_s2`), all labelled RL: a trained policy is one draw of its recipe, so every table pools
+# recipe (`rl.longfall()` trained with seeds 0, 1 and 2, `data/policies/ppo_longfall`, `ppo_longfall_s1`,
+# `ppo_longfall_s2`), all labelled RL: a trained policy is one draw of its recipe, so every table pools
 # the three and says which row came from which (`policy_seed`). Every trial is cached under a hash of the spec, the scenario and the
 # source of the simulating code, so rerunning this notebook only re-plots.
 

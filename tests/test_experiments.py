@@ -238,8 +238,8 @@ def test_study_planner_is_the_study_preset_in_full_mode_and_small_in_fast_mode(m
 
 def test_study_policies_are_the_three_shipped_draws_of_the_study_recipe():
     specs = ex.study_policies()
-    assert rl.STUDY_RECIPE == "long"
-    assert [Path(s.policy_dir).name for s in specs] == ["ppo_long", "ppo_long_s1", "ppo_long_s2"]
+    assert rl.STUDY_RECIPE == "longfall"
+    assert [Path(s.policy_dir).name for s in specs] == ["ppo_longfall", "ppo_longfall_s1", "ppo_longfall_s2"]
     assert len({s.cache_key()["policy"] for s in specs}) == 3  # three different weight files
     # The default policy and the study's seed 0 are the same trials (same cache key).
     assert specs[0].cache_key() == ex.ppo().cache_key()

@@ -192,7 +192,7 @@ def test_a_folder_trained_with_normalization_needs_its_statistics(tiny_policy, t
 
 
 def test_the_shipped_policy_loads_and_acts():
-    shipped = paths.POLICY_DIR / "ppo_long"
+    shipped = paths.POLICY_DIR / "ppo_longfall"
     for name in POLICY_FILES:
         assert (shipped / name).is_file(), f"{shipped / name} missing"
     ctl = rl.PPOController()

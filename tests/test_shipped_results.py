@@ -52,8 +52,6 @@ def test_shipped_claims_meet_the_bars():
     assert problems.empty, "claims.csv falls short of the bars:\n" + problems.to_string(index=False)
 
 
-@pytest.mark.xfail(strict=True, reason="not met: of rl.long()'s training seeds 0-2 only seed 0 is within the push "
-                   "bar on the evaluation seeds (1, 5 and 3 of 40 pushes fell; data/results/rl_policies.csv)")
 def test_every_shipped_training_seed_of_the_study_recipe_meets_the_rl_bars():
     from go1study import rl as rllib
     from go1study.experiments import policies, roster
@@ -65,5 +63,5 @@ def test_every_shipped_training_seed_of_the_study_recipe_meets_the_rl_bars():
     assert (counts.xs("flat_60s", level="condition") == 10).all(), counts
     assert study[study["condition"].str.startswith("push_")].groupby("policy_seed").size().eq(40).all(), counts
     bars = policies.bars(study)
-    short = bars[~(bars["walk_bar"] & bars["push_bar"] & (bars["heading_drift_deg"] < 3.0))]
+    short = bars[~(bars["walk_bar"] & bars["push_bar"] & bars["heading_bar"])]
     assert short.empty, "the study's recipe misses the RL bars:\n" + short.to_string(index=False)

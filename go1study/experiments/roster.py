@@ -10,8 +10,8 @@ from go1study import rl
 from go1study._validate import check_int
 from go1study.experiments.specs import ControllerSpec, mpc, ppo, study_planner
 
-#: The training seeds of the study's PPO recipe (:data:`go1study.rl.STUDY_RECIPE`, :func:`go1study.rl.long`)
-#: whose policies are shipped (``data/policies/ppo_long``, ``ppo_long_s1``, ``ppo_long_s2``) and evaluated in
+#: The training seeds of the study's PPO recipe (:data:`go1study.rl.STUDY_RECIPE`, :func:`go1study.rl.longfall`)
+#: whose policies are shipped (``data/policies/ppo_longfall``, ``_s1``, ``_s2``) and evaluated in
 #: every experiment: the RL result is a property of the recipe, so it is measured over several draws of it.
 STUDY_POLICY_SEEDS = (0, 1, 2)
 

@@ -367,7 +367,7 @@ def policy_folder_name(recipe: str = STUDY_RECIPE, seed: int = 0) -> str:
 
 
 def default_policy_dir() -> Path:
-    """The shipped policy of the study's recipe with training seed 0, ``data/policies/ppo_long``."""
+    """The shipped policy of the study's recipe with training seed 0, ``data/policies/ppo_longfall``."""
     from go1study.paths import POLICY_DIR
 
     return POLICY_DIR / policy_folder_name()

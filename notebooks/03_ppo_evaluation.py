@@ -282,13 +282,14 @@ recipe[["variant", "changed_fields", "total_timesteps", "seed", "action", "walks
 # weights are a draw too. `rl.chosen()` tries a rule fixed before training
 # (`go1study.checkpoints`): save the policy after 2.5, 2.75, 3, 3.25 and 3.5 million steps beside
 # the final one, run each candidate on five 60 s walks and 80 pushes of *tuning* seeds 0–19, and
-# keep the one whose walks stand at 0.5 ± 0.05 m/s with the fewest pushes missing the push bar
-# (falls counted twice). `python -m go1study.checkpoints transfer` then runs every candidate on
+# keep the one whose walks stand at 0.5 ± 0.05 m/s and drift under 3° in heading, with the fewest
+# pushes missing the push bar (falls counted twice). `python -m go1study.checkpoints transfer` then runs every candidate on
 # the evaluation seeds too (`data/ablations/ppo_checkpoints.csv`): the table shows whether the
 # pick on tuning seeds carries over, the plot each candidate's penalty per push on both sets, and
-# the test how well the tuning seeds rank the candidates. `rl.long()`, the study's recipe, is the
-# same rule on a run twice as long: 7.5 million steps, candidates every 0.5 million from 4 million
-# on (`long` s0–s2, the shipped `ppo_long`, `_s1`, `_s2`). `heading` s0 is a 7.5-million-step run of
+# the test how well the tuning seeds rank the candidates. `rl.long()`, the study's recipe before
+# `rl.longfall()`, is the same rule on a run twice as long: 7.5 million steps, candidates every 0.5
+# million from 4 million on (`long` s0–s2, the shipped `ppo_long`, `_s1`, `_s2`; `longfall` s1 is
+# the same with a fall costing 300). `heading` s0 is a 7.5-million-step run of
 # `rl.heading()` with a snapshot every 0.5 million (`python -m go1study.rl train --preset heading
 # --timesteps 7500000 --checkpoint-every 500000`, not shipped, trained on an earlier machine of this
 # kind): the same measure against training length from the start.

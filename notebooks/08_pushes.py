@@ -108,8 +108,8 @@ summary["paper deviation"] = [PAPER["push_+x_deviation"].get(c, np.nan) if d == 
 summary
 
 # %% [markdown]
-# The RL rows pool the three trained policies (training seeds 0, 1 and 2 of `rl.tuned()`); per
-# policy:
+# The RL rows pool the three trained policies (training seeds 0, 1 and 2 of the study's recipe,
+# `rl.STUDY_RECIPE`); per policy:
 
 # %%
 experiments.per_policy_table(trials, ["position_deviation_m", "settling_time_s"], by=["direction"],

@@ -24,7 +24,7 @@ class ControllerSpec:
     planner: plannerlib.PlannerConfig | None = None
     """MPC: the planner settings (default :func:`go1study.planner.tuned`)."""
     policy_dir: str | None = None
-    """PPO: a policy folder (default: the study's ``data/policies/ppo_longfall``)."""
+    """PPO: a policy folder (default: the study's ``data/policies/ppo_long``)."""
     label: str = ""
     """Name in tables and plots (default: the kind)."""
     deterministic: bool | None = None
@@ -77,7 +77,7 @@ def mpc(planner: plannerlib.PlannerConfig | None = None, label: str = "MPC") -> 
 
 
 def ppo(policy_dir: str | Path | None = None, label: str = "RL", *, deterministic: bool | None = None) -> ControllerSpec:
-    """The PPO policy (default: the study's ``data/policies/ppo_longfall``, in its folder's action mode)."""
+    """The PPO policy (default: the study's ``data/policies/ppo_long``, in its folder's action mode)."""
     return ControllerSpec("ppo", policy_dir=None if policy_dir is None else str(policy_dir), label=label,
                           deterministic=deterministic)
 

@@ -6,6 +6,8 @@ few trials, tuning seeds or a single trained policy.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
 
@@ -38,6 +40,26 @@ def test_shipped_rl_rows_come_from_three_trained_policies(name):
     rl = table[table["controller"] == "RL"] if "controller" in table.columns else table
     assert rl["policy_seed"].notna().all(), f"{name}: RL rows without a policy_seed"
     assert rl["policy_seed"].nunique() >= 3, f"{name}: policy seeds {sorted(rl['policy_seed'].unique())}"
+
+
+#: Comparison tables whose last full run predates the study's recipe (rl.longfall()): notebooks 09
+#: and 12 have not been rerun with its policies yet.
+NOT_RERUN = {"max_push", "max_push_curve", "max_push_probes", "failure_recovery", "joint_usage"}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="not rerun yet with rl.longfall()'s policies "
+                                            "(notebook 09 or 12 in full mode)")) if n in NOT_RERUN else n
+    for n in sorted(n for n, has_rl in TRIAL_TABLES.items() if has_rl and n != "rl_policies")])
+def test_shipped_comparison_tables_ran_the_study_recipes_policies(name):
+    import json
+
+    from go1study.experiments import roster
+
+    meta = json.loads((RESULTS_DIR / f"{name}.meta.json").read_text())
+    ran = sorted(Path(c["policy_dir"]).name for c in meta["controllers"] if c.get("policy_dir"))
+    study = sorted(roster.policy_folder(seed=s).name for s in roster.STUDY_POLICY_SEEDS)
+    assert ran == study, f"{name} ran {ran}, not the study's recipe {study}: rerun its notebook in full mode"
 
 
 def test_shipped_push_curve_has_five_forces_and_ten_seeds_per_side():

@@ -234,17 +234,18 @@ grounds.gap_closed(ground_tests, randomized="RL (randomized)", baseline=baseline
 
 # %% [markdown]
 # **What a full run showed**: evaluation seeds 100–109, the study's MPC (`planner.study()`) and
-# the three shipped training seeds each of `rl.long()` (the study's recipe) and `rl.randomized()`.
-# The randomized policies fell in none of their 30 slippery and 30 uneven walks, and neither did
-# the MPC in its 10 and 10. The `long` policies fell in 20 of 30 slippery walks (training seed 0
-# in none, seeds 1 and 2 in all 10) and in 24 of 30 uneven ones (10, 7 and 7). So randomization
-# closes the gap in falls: fewer than `long` on both grounds (Fisher p < 0.001), no difference from
-# the MPC shown (p = 1, 0 of 30 against 0 of 10). It does not close the gap in walking. On uneven
-# ground the randomized walks covered 9.22 m [8.50, 9.94] in 20 s against the MPC's 9.96 m
-# (Welch p = 0.046), at 0.459 m/s against 0.501 m/s (p = 0.039). On the slippery floor they went
-# farther than the MPC, 10.2 m against 9.92 m, by running above the command (0.516 m/s). On flat
-# ground the randomized seeds differ under the 150 N pushes: 17, 0 and 6 of 40 fall (notebook
-# 03's table), so it is not a recipe for the flat-ground bars.
+# the three shipped training seeds each of `rl.longfall()` (the study's recipe) and
+# `rl.randomized()`. The randomized policies fell in none of their 30 slippery and 30 uneven walks,
+# and neither did the MPC in its 10 and 10. The `longfall` policies fell in 5 of 30 slippery walks
+# (training seed 1 in 5, the others in none) and in 17 of 30 uneven ones (10, 3 and 4). So
+# randomization closes the gap in falls on uneven ground: fewer than `longfall` (Fisher p < 0.001),
+# no difference from the MPC shown (p = 1, 0 of 30 against 0 of 10). On the slippery floor the 0
+# against 5 of 30 is not a difference shown (p = 0.052). It does not close the gap in walking: on
+# uneven ground the randomized walks covered 9.22 m [8.50, 9.94] in 20 s against the MPC's 9.96 m
+# (Welch p = 0.046). On the slippery floor they went farther than the MPC, 10.2 m against 9.92 m,
+# by running above the command (0.516 m/s). On flat ground the randomized seeds differ under the
+# 150 N pushes: 17, 0 and 6 of 40 fall (notebook 03's table), so it is not a recipe for the
+# flat-ground bars.
 
 # %% [markdown]
 # ## Try it

@@ -160,10 +160,10 @@ def _provenance(results_dir: Path) -> str:
 def policies_of(results_dir: Path) -> list[str]:
     """The policy folders (names) whose trials the experiments' tables in ``results_dir`` hold, read
     from their ``.meta.json`` records (``rl_policies``, which holds every shipped recipe, aside)."""
-    return sorted({name for _, names in _table_policies(results_dir) for name in names})
+    return sorted({name for _, names in table_policies(results_dir) for name in names})
 
 
-def _table_policies(results_dir: Path):
+def table_policies(results_dir: Path):
     """Each experiment table in ``results_dir`` with the policy folders (names, sorted) its record
     names; ``rl_policies`` and ``claims`` aside."""
     for meta, controllers in _recorded_controllers(results_dir):
@@ -208,7 +208,7 @@ def _policy_note(results_dir: Path) -> str:
     if not ran:
         return ""
     study = [rl.policy_folder_name(seed=s) for s in STUDY_POLICY_SEEDS]
-    pairs = [(", ".join(f"`{n}`" for n in names), table) for table, names in _table_policies(results_dir) if names]
+    pairs = [(", ".join(f"`{n}`" for n in names), table) for table, names in table_policies(results_dir) if names]
     note = "Its RL rows are the policies " + _by_table(pairs) + "."
     if set(ran) != set(study):
         note += (f" The study's recipe is now `rl.{rl.STUDY_RECIPE}()` (" + ", ".join(f"`{n}`" for n in study)

@@ -139,6 +139,8 @@ def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=Non
     Returns:
         the ranked table (:func:`rank`), with a ``chosen`` column.
     """
+    from go1study.experiments.policies import HEADING_DRIFT_BAR_DEG
+
     cfg = default_config() if cfg is None else cfg
     run = Path(run_dir)
     meta_path = run / rl.POLICY_FILES["meta"]
@@ -165,8 +167,6 @@ def choose(run_dir: str | Path, cfg: ChoiceConfig | None = None, *, executor=Non
                 choice_wall_s=time.perf_counter() - t0,
                 choice_seeds={"push": list(cfg.push_seeds), "walk": list(cfg.walk_seeds)})
     atomic_write_text(meta_path, json.dumps(meta, indent=2))
-    from go1study.experiments.policies import HEADING_DRIFT_BAR_DEG
-
     atomic_write_text(run / rl.POLICY_FILES["evaluation"], json.dumps({
         "deterministic": True,
         "why": "The recipe's checkpoint rule (go1study.checkpoints.rank): of the saved candidates, the one "

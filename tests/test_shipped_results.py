@@ -6,8 +6,6 @@ few trials, tuning seeds or a single trained policy.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
@@ -52,12 +50,10 @@ NOT_RERUN = {"max_push", "max_push_curve", "max_push_probes", "failure_recovery"
                                             "(notebook 09 or 12 in full mode)")) if n in NOT_RERUN else n
     for n in sorted(n for n, has_rl in TRIAL_TABLES.items() if has_rl and n != "rl_policies")])
 def test_shipped_comparison_tables_ran_the_study_recipes_policies(name):
-    import json
-
+    from go1study.book import table_policies
     from go1study.experiments import roster
 
-    meta = json.loads((RESULTS_DIR / f"{name}.meta.json").read_text())
-    ran = sorted(Path(c["policy_dir"]).name for c in meta["controllers"] if c.get("policy_dir"))
+    ran = dict(table_policies(RESULTS_DIR))[name]
     study = sorted(roster.policy_folder(seed=s).name for s in roster.STUDY_POLICY_SEEDS)
     assert ran == study, f"{name} ran {ran}, not the study's recipe {study}: rerun its notebook in full mode"
 

@@ -115,6 +115,7 @@ def bars(table: pd.DataFrame) -> pd.DataFrame:
     out = []
     for (recipe, pseed, policy), g in table.groupby(["recipe", "policy_seed", "policy"], dropna=False):
         walks, pushes = g[g["condition"] == "flat_60s"], g[g["condition"].str.startswith("push_")]
+        drift = float(walks["heading_drift_deg"].abs().mean()) if len(walks) else np.nan
         out.append({
             "recipe": recipe, "policy_seed": pseed, "policy": policy,
             "walks": f"{int(walks['failed'].sum())} of {len(walks)} fell",
@@ -125,8 +126,8 @@ def bars(table: pd.DataFrame) -> pd.DataFrame:
             "push_back_in_band": f"{int(pushes['met_push_bar'].astype(bool).sum())} of {len(pushes)}",
             "push_bar": bool(len(pushes) and pushes["failed"].sum() <= 1
                              and pushes["met_push_bar"].astype(bool).sum() >= len(pushes) - 2),
-            "heading_drift_deg": float(walks["heading_drift_deg"].abs().mean()) if len(walks) else np.nan,
-            "heading_bar": bool(len(walks) and walks["heading_drift_deg"].abs().mean() < HEADING_DRIFT_BAR_DEG),
+            "heading_drift_deg": drift,
+            "heading_bar": bool(drift < HEADING_DRIFT_BAR_DEG),
         })
     return pd.DataFrame(out)
 
